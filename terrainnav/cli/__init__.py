@@ -1,0 +1,1 @@
+"""The ``terrainnav`` command line: thin commands over the library."""

@@ -1,0 +1,55 @@
+"""The ``terrainnav`` command group.
+
+Commands are registered statically below and imported only when used, so
+``terrainnav --help`` stays fast.  Each lives in its own module exposing a
+click command named ``command``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+
+import click
+
+from .. import __version__
+
+# command name -> module under terrainnav.cli
+COMMANDS = {
+    "build-graph": "build_graph",
+    "info": "info",
+    "plan": "plan",
+    "preview": "preview",
+    "scenario": "scenario",
+    "export-scenario": "export_scenario",
+    "simulate": "simulate",
+    "experiment": "experiment",
+    "tune-lambda": "tune_lambda",
+}
+
+
+class LazyGroup(click.Group):
+    """A group whose commands are imported on first use."""
+
+    def list_commands(self, ctx):
+        return [name for name in COMMANDS if importlib.util.find_spec(f"terrainnav.cli.{COMMANDS[name]}")]
+
+    def get_command(self, ctx, name):
+        mod = COMMANDS.get(name)
+        if mod is None or importlib.util.find_spec(f"terrainnav.cli.{mod}") is None:
+            return None
+        return importlib.import_module(f"terrainnav.cli.{mod}").command
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("-v", "--verbose", count=True, help="More log output on stderr (repeatable).")
+@click.option("-q", "--quiet", is_flag=True, help="Only errors on stderr.")
+@click.version_option(__version__, prog_name="terrainnav")
+def cli(verbose, quiet):
+    """Plan routes over real terrain with uncertain blockages and heterogeneous visibility."""
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    logging.basicConfig(level=level, format="terrainnav: %(message)s")
+
+
+def main():  # pragma: no cover - console entry point alias
+    cli()

@@ -1,0 +1,1 @@
+"""The planners: sampling, utility/reward, and the agents behind one interface."""

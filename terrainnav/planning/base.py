@@ -1,0 +1,97 @@
+"""The one small interface every agent implements, and what it sees.
+
+``run_mission`` (``terrainnav.mission``) owns the loop of Algorithm 1 and the
+bookkeeping; an agent only decides routes:
+
+1. ``begin(scenario, rng)`` once per mission (reset; an agent may cache work
+   that depends only on the scenario across missions);
+2. ``plan(knowledge)`` -> :class:`Plan` from ``knowledge.node`` to the goal
+   on the *known* graph, called before the first observation, and again
+   whenever ``needs_replan`` says so or the current plan has been walked to
+   its end without reaching the goal (RPP's walk to a vantage point);
+   returning ``None`` means "the goal is unreachable on what I know";
+3. ``needs_replan(knowledge, newly_blocked, remaining)`` after each
+   observation; the default (SP and Algorithm 1) is "a newly seen blocked
+   edge lies on the rest of my intended path".
+
+Agents never see the true blockages: ``Knowledge`` holds only what has been
+observed.  Agents never mutate ``Knowledge``; ``run_mission`` does.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Knowledge:
+    """What the agent knows at one moment of a mission.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The map, start and goal (obstacle probabilities are *not* for planners,
+        except RPP, which is given the prior explicitly).
+    node : int
+        Where the agent stands.
+    open_mask : ndarray of bool, shape (n_edges,)
+        Undirected edges not known to be blocked (the known graph).
+    observed : ndarray of bool, shape (n_edges,)
+        Undirected edges observed so far (their true status is known).
+    step : int
+        Steps walked so far.
+    walked : list of int
+        Nodes walked so far, start first, ``node`` last.
+    """
+
+    scenario: object
+    node: int
+    open_mask: np.ndarray
+    observed: np.ndarray
+    step: int = 0
+    walked: list = field(default_factory=list)
+
+
+@dataclass
+class Plan:
+    """An intended route from the agent's node to the goal (or to a vantage point).
+
+    ``path`` is an int64 node array starting at the agent's node.  ``cost`` is
+    its cost on the known graph; ``obs_reward`` and ``reward`` are filled in by
+    reward-based agents (``reward = lam * obs_reward - cost``); ``info`` holds
+    agent-specific extras (e.g. the number of candidates scored).
+    """
+
+    path: np.ndarray
+    cost: float
+    obs_reward: float = 0.0
+    reward: float = float("nan")
+    info: dict = field(default_factory=dict)
+
+
+class Agent(ABC):
+    """Base class of ``ShortestPathAgent``, ``RewardAgent`` and ``RPPAgent``."""
+
+    #: The name used on the command line and in trials CSV (``sp``, ``lambda=3``, ``rpp``).
+    name: str = "agent"
+
+    def begin(self, scenario, rng: np.random.Generator) -> None:
+        """Reset for a new mission on ``scenario``."""
+
+    @abstractmethod
+    def plan(self, knowledge: Knowledge) -> Plan | None:
+        """A route from ``knowledge.node``; None when the goal is unreachable."""
+
+    def needs_replan(self, knowledge: Knowledge, newly_blocked: np.ndarray, remaining: np.ndarray) -> bool:
+        """True when a newly observed blocked edge lies on the rest of the intended path.
+
+        ``newly_blocked`` holds undirected edge ids just observed blocked;
+        ``remaining`` is the rest of the intended path, current node first.
+        """
+        if len(newly_blocked) == 0 or len(remaining) < 2:
+            return False
+        on_path = knowledge.scenario.graph.path_edges(remaining)
+        return bool(np.isin(on_path, newly_blocked).any())

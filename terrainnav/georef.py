@@ -1,0 +1,163 @@
+"""Coordinate helpers: map CRS ``(x, y)`` <-> ``(lon, lat)``, metres per degree.
+
+rasterio is imported lazily, only when a real reprojection is needed;
+``EPSG:4326`` (and ``OGC:CRS84``) pass straight through, so lon/lat maps
+work without touching GDAL.  Order conventions (``docs/conventions.md``):
+world order is ``(x, y)``, geographic order is ``(lon, lat)``.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+#: WGS 84 ellipsoid.
+WGS84_A = 6378137.0
+WGS84_F = 1.0 / 298.257223563
+_E2 = WGS84_F * (2.0 - WGS84_F)
+
+_LONLAT_NAMES = {"EPSG:4326", "OGC:CRS84", "CRS84", "WGS84"}
+
+
+def metres_per_degree(lat):
+    """Metres per degree of latitude and of longitude at latitude ``lat`` (WGS 84).
+
+    Uses the ellipsoid's meridional radius ``M`` and prime-vertical radius ``N``:
+    ``m_lat = M * pi/180``, ``m_lon = N * cos(lat) * pi/180``.
+
+    >>> m_lat, m_lon = metres_per_degree(0.0)
+    >>> round(float(m_lat)), round(float(m_lon))
+    (110574, 111319)
+    """
+    phi = np.radians(np.asarray(lat, dtype=np.float64))
+    s2 = np.sin(phi) ** 2
+    w = np.sqrt(1.0 - _E2 * s2)
+    m = WGS84_A * (1.0 - _E2) / w ** 3
+    n = WGS84_A / w
+    k = math.pi / 180.0
+    return m * k, n * np.cos(phi) * k
+
+
+def _norm(crs) -> str | None:
+    if crs is None:
+        return None
+    return str(crs).strip()
+
+
+def is_lonlat(crs) -> bool:
+    """True when ``crs`` is plain WGS 84 lon/lat (no reprojection needed)."""
+    c = _norm(crs)
+    return c is not None and c.upper() in _LONLAT_NAMES
+
+
+@lru_cache(maxsize=32)
+def _crs_info(crs: str):
+    from rasterio.crs import CRS  # lazy: only when a CRS must be interpreted
+    from rasterio.errors import CRSError
+
+    try:
+        obj = CRS.from_user_input(crs)
+    except CRSError as err:
+        raise ValueError(f"not a CRS that GDAL understands: {crs[:80]!r} ({err})") from err
+    factor = 1.0
+    if obj.is_projected:
+        try:
+            factor = float(obj.linear_units_factor[1])
+        except Exception:  # noqa: BLE001 - GDAL has no unit for some CRS; assume metres
+            factor = 1.0
+    return obj.is_geographic, factor
+
+
+def is_geographic(crs) -> bool:
+    """True when ``crs`` is a geographic (degrees) CRS; False for projected or None."""
+    c = _norm(crs)
+    if c is None:
+        return False
+    if is_lonlat(c):
+        return True
+    return _crs_info(c)[0]
+
+
+def linear_unit_metres(crs) -> float:
+    """Metres per map unit of a projected CRS (1.0 for metres, 0.3048 for feet).
+
+    ``None`` (no CRS) is assumed to be metres.
+    """
+    c = _norm(crs)
+    if c is None or is_lonlat(c):
+        return 1.0
+    return _crs_info(c)[1]
+
+
+def _check_crs(crs):
+    c = _norm(crs)
+    if c is None:
+        raise ValueError("the map has no CRS, so lon/lat cannot be converted; use row,col or map x,y")
+    return c
+
+
+def to_lonlat(crs, xs, ys):
+    """``(lon, lat)`` arrays of map points ``(xs, ys)`` given in ``crs``.
+
+    >>> to_lonlat("EPSG:4326", [10.5], [45.0])
+    (array([10.5]), array([45.]))
+    """
+    c = _check_crs(crs)
+    xs = np.atleast_1d(np.asarray(xs, dtype=np.float64))
+    ys = np.atleast_1d(np.asarray(ys, dtype=np.float64))
+    if xs.shape != ys.shape:
+        raise ValueError(f"xs and ys must have one shape, got {xs.shape} and {ys.shape}")
+    if is_lonlat(c):
+        return xs.copy(), ys.copy()
+    from rasterio.warp import transform
+
+    lon, lat = transform(c, "EPSG:4326", xs.ravel().tolist(), ys.ravel().tolist())
+    return np.asarray(lon).reshape(xs.shape), np.asarray(lat).reshape(xs.shape)
+
+
+def from_lonlat(crs, lons, lats):
+    """Map coordinates ``(x, y)`` in ``crs`` of points given as ``(lon, lat)``.
+
+    >>> from_lonlat("EPSG:4326", [10.5], [45.0])
+    (array([10.5]), array([45.]))
+    """
+    c = _check_crs(crs)
+    lons = np.atleast_1d(np.asarray(lons, dtype=np.float64))
+    lats = np.atleast_1d(np.asarray(lats, dtype=np.float64))
+    if lons.shape != lats.shape:
+        raise ValueError(f"lons and lats must have one shape, got {lons.shape} and {lats.shape}")
+    bad = ~((np.abs(lats) <= 90) & np.isfinite(lons))
+    if bad.any():
+        i = int(np.flatnonzero(bad.ravel())[0])
+        raise ValueError(f"not a lon,lat point: ({lons.ravel()[i]:g}, {lats.ravel()[i]:g}); latitude must be in [-90, 90]")
+    if is_lonlat(c):
+        return lons.copy(), lats.copy()
+    from rasterio.warp import transform
+
+    x, y = transform("EPSG:4326", c, lons.ravel().tolist(), lats.ravel().tolist())
+    return np.asarray(x).reshape(lons.shape), np.asarray(y).reshape(lons.shape)
+
+
+def cell_lonlat(terrain, rows, cols):
+    """``(lon, lat)`` of the centres of cells ``(rows, cols)`` of a georeferenced terrain."""
+    x, y = terrain.xy(rows, cols)
+    return to_lonlat(terrain.crs, x, y)
+
+
+def lonlat_bounds(terrain):
+    """``(west, south, east, north)`` of a georeferenced terrain, in degrees.
+
+    Taken over the grid's outline (corners and edge midpoints), so it is exact
+    for lon/lat grids and close for projected ones.
+    """
+    h, w = terrain.shape
+    a, b, c, d, e, f = terrain.transform
+    t = np.linspace(0.0, 1.0, 9)
+    cols = np.concatenate([t * w, t * w, np.zeros(9), np.full(9, float(w))])
+    rows = np.concatenate([np.zeros(9), np.full(9, float(h)), t * h, t * h])
+    x = a * cols + b * rows + c
+    y = d * cols + e * rows + f
+    lon, lat = to_lonlat(terrain.crs, x, y)
+    return float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max())

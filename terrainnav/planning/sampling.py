@@ -1,0 +1,344 @@
+"""Shortest paths on masked CSR graphs, and short diverse path sampling (paper §IV-A).
+
+Virtual obstacles and known blockages are boolean masks over undirected
+edges (``open_mask[e]`` False switches edge ``e`` off in both directions);
+the graph arrays are never copied or changed.  The searches are the numba
+kernels of :mod:`terrainnav._kernels.shortest`.
+
+Tree sampling (:func:`short_diverse_paths`), breadth first:
+
+- record 0 (depth 0) is the shortest ``start -> goal`` path on the known
+  graph, found by exactly the search :func:`shortest_path` does, so it is the
+  shortest-path agent's route;
+- each record with a path at depth ``< r`` draws ``min(n, k)`` distinct
+  *centres* among the ``k`` nodes of its path that are more than ``m`` hops
+  from both ``start`` and ``goal`` (hops counted on the full graph, masks
+  ignored);
+- a centre's virtual obstacle is every node within ``m`` hops of it (full
+  graph); ``obstacle="between"`` (paper) switches off the edges with both ends
+  in that set, ``"touching"`` (authors' code) every edge with an end in it;
+- a child's graph is its parent's (obstacles accumulate down the tree) minus
+  its own obstacle; a child whose goal is cut off records no path and has no
+  children; with ``keep_duplicates=False`` (authors' code) a child whose path
+  equals an earlier record's is marked a duplicate and not expanded.
+
+Children are solved with A*, whose heuristic is the exact distance to the
+goal on the known graph (one reverse Dijkstra per tree): removing edges only
+lengthens distances, so it is admissible and consistent for every child.
+Centres are drawn with a splitmix64 stream seeded from the caller's
+``numpy.random.Generator`` (one 63-bit draw per tree).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._kernels import shortest as _k
+from .._validation import check_generator, check_node, check_positive_int
+from ..errors import BudgetExceeded, GoalUnreachable
+
+OBSTACLE_MODES = ("between", "touching")
+
+_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _graph_state(graph):
+    """Per-graph scratch workspace and reverse costs, built once and cached."""
+    st = _CACHE.get(graph)
+    if st is None:
+        ws = _k.new_workspace(graph.n_nodes, graph.n_arcs)
+        rev = _k.reverse_costs(graph.indptr, graph.indices, graph.cost)
+        st = {"ws": ws, "rev": rev}
+        _CACHE[graph] = st
+    return st
+
+
+def reverse_costs(graph) -> np.ndarray:
+    """``rev[k]``: cost of the arc opposite CSR slot ``k`` (cached per graph).
+
+    >>> from terrainnav.graph import Graph
+    >>> g = Graph.from_edges(2, [[0, 1]], [1.0], [3.0])
+    >>> reverse_costs(g).tolist()
+    [3.0, 1.0]
+    """
+    return _graph_state(graph)["rev"]
+
+
+def _check_mask(graph, open_mask, name="open_mask"):
+    if open_mask is None:
+        return np.ones(graph.n_edges, dtype=bool)
+    m = np.asarray(open_mask)
+    if m.dtype != bool or m.shape != (graph.n_edges,):
+        raise ValueError(f"{name} must be a bool array of shape ({graph.n_edges},), "
+                         f"got {m.dtype} {m.shape}")
+    return np.ascontiguousarray(m)
+
+
+def shortest_path(graph, source, target, *, open_mask=None):
+    """Least-cost path ``source -> target`` using only edges with ``open_mask`` True.
+
+    Binary-heap Dijkstra with early exit at ``target``.
+
+    Parameters
+    ----------
+    graph : Graph
+    source, target : int
+        Node ids.
+    open_mask : ndarray of bool, shape (n_edges,), optional
+        Usable undirected edges (default: all).
+
+    Returns
+    -------
+    path : ndarray of int64 or None
+        Nodes from ``source`` to ``target``; None when ``target`` is unreachable.
+    cost : float
+        Its cost (``inf`` when unreachable).
+
+    Examples
+    --------
+    >>> from terrainnav.graph import Graph
+    >>> g = Graph.from_edges(3, [[0, 1], [1, 2], [0, 2]], [1.0, 1.0, 5.0])
+    >>> path, cost = shortest_path(g, 0, 2)
+    >>> path.tolist(), cost
+    ([0, 1, 2], 2.0)
+    >>> shortest_path(g, 0, 2, open_mask=np.array([True, True, False]))[1]  # edge 2 is 1-2
+    5.0
+    """
+    source = check_node(source, graph.n_nodes, "source")
+    target = check_node(target, graph.n_nodes, "target")
+    mask = _check_mask(graph, open_mask)
+    if source == target:
+        return np.array([source], dtype=np.int64), 0.0
+    ws = _graph_state(graph)["ws"]
+    d, path = _k.shortest_path_kernel(graph.indptr, graph.indices, graph.cost, graph.edge_id,
+                                      mask, source, target, *ws)
+    if not np.isfinite(d):
+        return None, float("inf")
+    return path, float(d)
+
+
+def shortest_distances(graph, source, *, open_mask=None, reverse=False) -> np.ndarray:
+    """Least costs from ``source`` to every node (``reverse=True``: from every node *to* ``source``).
+
+    Unreachable nodes get ``inf``.
+
+    >>> from terrainnav.graph import Graph
+    >>> g = Graph.from_edges(3, [[0, 1], [1, 2]], [1.0, 1.0], [2.0, 2.0])
+    >>> shortest_distances(g, 0).tolist(), shortest_distances(g, 0, reverse=True).tolist()
+    ([0.0, 1.0, 2.0], [0.0, 2.0, 4.0])
+    """
+    source = check_node(source, graph.n_nodes, "source")
+    mask = _check_mask(graph, open_mask)
+    st = _graph_state(graph)
+    cost = st["rev"] if reverse else graph.cost
+    return _k.distances_kernel(graph.indptr, graph.indices, cost, graph.edge_id, mask, source, *st["ws"])
+
+
+@dataclass(frozen=True)
+class TreeRecord:
+    """One node of a sampled path tree.
+
+    ``path`` is None when the obstacles cut the goal off.  ``centre`` is the
+    centre of this record's own virtual obstacle (None at the root) and
+    ``removed`` the undirected edges that obstacle switches off (the record's
+    graph also lacks every ancestor's ``removed``).  ``duplicate`` is True when
+    the path equals an earlier record's.
+    """
+
+    index: int
+    depth: int
+    parent: int
+    path: np.ndarray | None
+    cost: float
+    centre: int | None
+    removed: np.ndarray
+    duplicate: bool
+
+
+@dataclass(frozen=True, eq=False)
+class PathTree:
+    """The short-diverse-path tree, as flat arrays (records in breadth-first order).
+
+    Attributes
+    ----------
+    depth, parent, centre, status : ndarray of int64, shape (T,)
+        Per record: depth, parent record (-1 at the root), own obstacle centre
+        (-1 at the root), status (0 path, 1 no path, 2 duplicate path).
+    cost : ndarray of float64, shape (T,)
+        Path cost (``inf`` without a path).
+    ptr, nodes : ndarray of int64
+        Record ``i``'s path is ``nodes[ptr[i]:ptr[i + 1]]``.
+    path_edges : ndarray of int64, like ``nodes``
+        The undirected edge entering each path node (-1 at a path's first node).
+    obst_ptr, obst_edges : ndarray of int64
+        Record ``i``'s own removed edges are ``obst_edges[obst_ptr[i]:obst_ptr[i + 1]]``.
+    start, goal, n, r, m, obstacle, keep_duplicates :
+        How the tree was sampled.
+    n_edges : int
+        Undirected edges of the graph it was sampled on.
+    pops : int
+        Heap pops of all its searches (a machine-independent work measure).
+    """
+
+    depth: np.ndarray
+    parent: np.ndarray
+    centre: np.ndarray
+    status: np.ndarray
+    cost: np.ndarray
+    ptr: np.ndarray
+    nodes: np.ndarray
+    path_edges: np.ndarray
+    obst_ptr: np.ndarray
+    obst_edges: np.ndarray
+    start: int
+    goal: int
+    n: int
+    r: int
+    m: int
+    obstacle: str
+    keep_duplicates: bool
+    n_edges: int
+    pops: int = 0
+
+    def __len__(self):
+        return len(self.depth)
+
+    def __bool__(self):
+        """True when the root has a path (the goal is reachable)."""
+        return bool(len(self.status) and self.status[0] != 1)
+
+    def path(self, i) -> np.ndarray | None:
+        """Record ``i``'s path (None when it has none)."""
+        if self.status[i] == 1:
+            return None
+        return self.nodes[self.ptr[i]:self.ptr[i + 1]]
+
+    def counted(self) -> np.ndarray:
+        """Bool (T,): records whose path counts for utility and as a candidate.
+
+        Records with a path; duplicates only when ``keep_duplicates``.
+        """
+        s = self.status
+        return (s == 0) | ((s == 2) & self.keep_duplicates)
+
+    def removed_edges(self, i) -> np.ndarray:
+        """Every undirected edge switched off in record ``i``'s graph (its own and its ancestors')."""
+        parts = []
+        while i > 0:
+            parts.append(self.obst_edges[self.obst_ptr[i]:self.obst_ptr[i + 1]])
+            i = int(self.parent[i])
+        return np.unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)
+
+    @property
+    def records(self) -> list:
+        """The records as :class:`TreeRecord` objects (built on demand)."""
+        out = []
+        for i in range(len(self)):
+            p = self.path(i)
+            out.append(TreeRecord(i, int(self.depth[i]), int(self.parent[i]), p, float(self.cost[i]),
+                                  None if self.centre[i] < 0 else int(self.centre[i]),
+                                  self.obst_edges[self.obst_ptr[i]:self.obst_ptr[i + 1]],
+                                  bool(self.status[i] == 2)))
+        return out
+
+    def __repr__(self):
+        return (f"PathTree({len(self)} records, {int((self.status != 1).sum())} with a path, "
+                f"n={self.n}, r={self.r}, m={self.m}, {self.obstacle})")
+
+
+def tree_size(n: int, r: int) -> int:
+    """Largest number of records, ``n**0 + n**1 + ... + n**r``.
+
+    >>> tree_size(4, 4)
+    341
+    """
+    return sum(n ** i for i in range(r + 1))
+
+
+def check_sampling_params(n, r, m, obstacle="between", max_paths=100_000):
+    """Validate ``n, r >= 1``, ``m >= 0``, the obstacle mode and the tree budget."""
+    n = check_positive_int(n, "n (virtual obstacles per path)")
+    r = check_positive_int(r, "r (tree depth)")
+    m = check_positive_int(m, "m (obstacle radius in hops)", minimum=0)
+    if obstacle not in OBSTACLE_MODES:
+        raise ValueError(f"obstacle must be one of {OBSTACLE_MODES}, got {obstacle!r}")
+    max_paths = check_positive_int(max_paths, "max_paths")
+    size = tree_size(n, r)
+    if size > max_paths:
+        raise BudgetExceeded(f"a tree with n={n}, r={r} holds up to {size} paths, over the limit "
+                             f"max_paths={max_paths}; pass max_paths={size} (CLI --max-paths) to allow it")
+    return n, r, m, size
+
+
+def short_diverse_paths(graph, start, goal, *, n=4, r=4, m=1, rng, obstacle="between",
+                        keep_duplicates=True, open_mask=None, max_paths=100_000, heuristic=True) -> PathTree:
+    """Sample a tree of short, diverse ``start -> goal`` paths (paper §IV-A).
+
+    See the module docstring for the exact procedure.
+
+    Parameters
+    ----------
+    graph : Graph
+    start, goal : int
+        Distinct node ids.
+    n : int, default 4
+        Virtual obstacles (children) per tree node, >= 1.
+    r : int, default 4
+        Tree depth, >= 1.
+    m : int, default 1
+        Obstacle radius in hops, >= 0.
+    rng : numpy.random.Generator
+        Source of the centre draws (one number per call).
+    obstacle : {"between", "touching"}, default "between"
+        Edges an obstacle removes: with both ends in it (paper) or with any end (authors' code).
+    keep_duplicates : bool, default True
+        False (authors' code): drop repeated paths and do not expand them.
+    open_mask : ndarray of bool, shape (n_edges,), optional
+        The known graph (default: every edge open).
+    max_paths : int, default 100_000
+        Refuse trees that may hold more records (``n**0 + ... + n**r``).
+    heuristic : bool, default True
+        Solve children with A* (exact distances to goal); False uses plain
+        Dijkstra (same costs, for measuring what A* saves).
+
+    Returns
+    -------
+    PathTree
+
+    Raises
+    ------
+    GoalUnreachable
+        When ``goal`` cannot be reached from ``start`` on the known graph.
+
+    Examples
+    --------
+    >>> from terrainnav.graph import Graph
+    >>> # a 2-corridor ring: 0-1-2-3 (cheap) and 0-4-5-3
+    >>> g = Graph.from_edges(6, [[0, 1], [1, 2], [2, 3], [0, 4], [4, 5], [3, 5]],
+    ...                      [1., 1., 1., 2., 2., 2.])
+    >>> t = short_diverse_paths(g, 0, 3, n=1, r=1, m=0, obstacle="touching",
+    ...                         rng=np.random.default_rng(0))
+    >>> [t.path(i).tolist() for i in range(len(t))]
+    [[0, 1, 2, 3], [0, 4, 5, 3]]
+    """
+    start = check_node(start, graph.n_nodes, "start")
+    goal = check_node(goal, graph.n_nodes, "goal")
+    if start == goal:
+        raise ValueError(f"start and goal are the same node ({start})")
+    n, r, m, size = check_sampling_params(n, r, m, obstacle, max_paths)
+    check_generator(rng)
+    mask = _check_mask(graph, open_mask)
+    seed = np.uint64(rng.integers(0, 2 ** 63, dtype=np.int64))
+    st = _graph_state(graph)
+    out = _k.sample_tree_kernel(graph.indptr, graph.indices, graph.cost, graph.edge_id, mask, st["rev"],
+                                start, goal, n, r, m, obstacle == "touching", bool(keep_duplicates),
+                                bool(heuristic), seed, size)
+    depth, parent, centre, status, cost, ptr, nodes, pedges, optr, oedges, pops = out
+    tree = PathTree(depth, parent, centre, status, cost, ptr, nodes, pedges, optr, oedges,
+                    start, goal, n, r, m, obstacle, bool(keep_duplicates), graph.n_edges, int(pops))
+    if not tree:
+        raise GoalUnreachable(f"goal {goal} cannot be reached from {start} on the known graph")
+    return tree

@@ -1,0 +1,342 @@
+"""Routes out to GIS and GPS: GeoJSON (RFC 7946) and GPX 1.1.
+
+Both formats want WGS 84 longitude/latitude, so node cells are reprojected
+from the map's CRS with :mod:`terrainnav.georef`.  A route is a sequence of
+node ids (``Mission.path``, ``Plan.path``); each node is exported at the
+centre of its cell, with the DEM's elevation in metres.
+
+Vantage points are given as node ids, as ``(step, node, revealed_edges)``
+tuples (what :func:`terrainnav.plot.route_vantage_points` returns), or as
+dicts with a ``"node"`` key and extra properties.
+
+Everything is validated and the whole document built before the output file
+is opened; the file is written to a temporary name and renamed, so bad input
+or a failed write leaves no partial file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from ._io import atomic_open
+
+GPX_NS = "http://www.topografix.com/GPX/1/1"
+_XSI = "http://www.w3.org/2001/XMLSchema-instance"
+
+
+# -- validation and coordinates ----------------------------------------------------
+def _node_list(nodes, n_nodes, what):
+    arr = np.asarray(nodes)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{what} must be a non-empty sequence of node ids, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{what} must hold integer node ids, got dtype {arr.dtype}")
+    bad = (arr < 0) | (arr >= n_nodes)
+    if bad.any():
+        raise ValueError(f"{what} names node {int(arr[bad][0])}, outside 0..{n_nodes - 1}")
+    return arr.astype(np.int64)
+
+
+def _node(v, n_nodes, what):
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (numbers.Integral, np.integer)):
+        raise ValueError(f"{what} must be a node id, got {v!r}")
+    if not 0 <= int(v) < n_nodes:
+        raise ValueError(f"{what} {int(v)} is not a node (nodes are 0..{n_nodes - 1})")
+    return int(v)
+
+
+def _check_map(terrain, graph):
+    if terrain is None or terrain.transform is None or not terrain.crs:
+        raise ValueError("exporting to GeoJSON/GPX needs a georeferenced map (an affine transform and a CRS); "
+                         "this terrain has " + ("none" if terrain is None else
+                                                "no transform" if terrain.transform is None else "no CRS"))
+    if graph.node_rc is None:
+        raise ValueError("exporting needs a grid graph (graph.node_rc is None)")
+    if graph.grid_shape is not None and tuple(graph.grid_shape) != tuple(terrain.shape):
+        raise ValueError(f"graph grid {graph.grid_shape} does not match terrain {terrain.shape}")
+
+
+def node_lonlat(terrain, graph, nodes):
+    """``(lon, lat, elevation_m)`` arrays of the cell centres of ``nodes``.
+
+    Elevation is NaN where the DEM has none.  Needs a georeferenced terrain.
+
+    Examples
+    --------
+    >>> from terrainnav.terrain import Terrain
+    >>> from terrainnav.graph import grid_graph
+    >>> t = Terrain.from_array([[100., 110.], [120., 130.]], transform=(0.5, 0, 10, 0, -0.5, 50),
+    ...                        crs="EPSG:4326")
+    >>> lon, lat, z = node_lonlat(t, grid_graph(t), [0, 3])
+    >>> lon.tolist(), lat.tolist(), z.tolist()
+    ([10.25, 10.75], [49.75, 49.25], [100.0, 130.0])
+    """
+    from .georef import cell_lonlat
+
+    _check_map(terrain, graph)
+    nodes = _node_list(nodes, graph.n_nodes, "nodes")
+    r, c = graph.node_rc[nodes, 0], graph.node_rc[nodes, 1]
+    lon, lat = cell_lonlat(terrain, r, c)
+    return np.asarray(lon, float), np.asarray(lat, float), np.asarray(terrain.elevation[r, c], float)
+
+
+def _vantage_items(vantage, route, n_nodes):
+    """Normalise vantage points to ``(node, step, extra_properties)``."""
+    first_step = {}
+    for i, v in enumerate(route.tolist()):
+        first_step.setdefault(v, i)
+    out = []
+    for k, item in enumerate(vantage):
+        extra = {}
+        if isinstance(item, dict):
+            if "node" not in item:
+                raise ValueError(f"vantage[{k}] is a dict without a 'node' key")
+            node = _node(item["node"], n_nodes, f"vantage[{k}] node")
+            step = item.get("step", first_step.get(node))
+            extra = {key: val for key, val in item.items() if key not in ("node", "step")}
+        elif isinstance(item, (tuple, list)):
+            if len(item) < 2:
+                raise ValueError(f"vantage[{k}] must be (step, node[, revealed_edges]), got {item!r}")
+            node = _node(item[1], n_nodes, f"vantage[{k}] node")
+            step = item[0]
+            if len(item) > 2:
+                extra["edges_revealed"] = int(len(item[2]))
+        else:
+            node = _node(item, n_nodes, f"vantage[{k}]")
+            step = first_step.get(node)
+        out.append((node, None if step is None else int(step), extra))
+    return out
+
+
+def _clean(v):
+    """JSON-safe Python value (numpy scalars unwrapped, NaN/inf -> None)."""
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_clean(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (numbers.Integral, np.integer)):
+        return int(v)
+    if isinstance(v, (numbers.Real, np.floating)):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    if v is None or isinstance(v, str):
+        return v
+    return str(v)
+
+
+def _route_summary(terrain, graph, route, z):
+    """Cost, horizontal length and climb of a route (JSON-ready)."""
+    cost = graph.path_cost(route) if len(route) > 1 else 0.0  # raises NodeNotFound on a non-edge step
+    rc = graph.node_rc[route].astype(float)
+    d = np.diff(rc, axis=0) * np.asarray(terrain.cell_size)
+    dz = np.diff(z)
+    return {"cost": float(cost), "steps": int(len(route) - 1), "length_m": round(float(np.hypot(*d.T).sum()), 1),
+            "ascent_m": round(float(dz[dz > 0].sum()), 1), "descent_m": round(float(-dz[dz < 0].sum()), 1),
+            "elevation_min_m": round(float(np.nanmin(z)), 2), "elevation_max_m": round(float(np.nanmax(z)), 2)}
+
+
+def _collect(terrain, graph, route_nodes, start, goal, vantage):
+    """Validated points of a route export: everything both writers need."""
+    _check_map(terrain, graph)
+    route = _node_list(route_nodes, graph.n_nodes, "route")
+    start = _node(start, graph.n_nodes, "start")
+    goal = _node(goal, graph.n_nodes, "goal")
+    vps = _vantage_items(vantage, route, graph.n_nodes)
+    special = np.array([start, goal] + [v for v, _, _ in vps], dtype=np.int64)
+    lon, lat, z = node_lonlat(terrain, graph, np.concatenate([route, special]))
+    if not (np.isfinite(lon).all() and np.isfinite(lat).all()):
+        raise ValueError("reprojection to lon/lat failed for some route points (check the map's CRS)")
+    n = len(route)
+    pts = {"route": (lon[:n], lat[:n], z[:n]), "start": (lon[n], lat[n], z[n]),
+           "goal": (lon[n + 1], lat[n + 1], z[n + 1])}
+    pts["vantage"] = [(lon[n + 2 + i], lat[n + 2 + i], z[n + 2 + i]) for i in range(len(vps))]
+    summary = _route_summary(terrain, graph, route, z[:n])
+    steps = {int(v): i for i, v in reversed(list(enumerate(route.tolist())))}
+    return route, start, goal, vps, pts, summary, steps
+
+
+def _position(lon, lat, z):
+    p = [round(float(lon), 7), round(float(lat), 7)]
+    if math.isfinite(z):
+        p.append(round(float(z), 2))
+    return p
+
+
+# -- GeoJSON -------------------------------------------------------------------
+def geojson_route(terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None) -> dict:
+    """The GeoJSON FeatureCollection :func:`write_geojson` writes, as a dict.
+
+    Features: the route (``LineString``, positions ``[lon, lat, elevation_m]``),
+    then ``Point`` features for start, goal and each vantage point.  Every
+    feature has ``kind``; points carry ``node``, ``step`` (index along the
+    route, or null if off it) and ``elevation_m``; the route carries ``cost``
+    (recomputed from the graph unless ``properties`` gives one), ``steps``,
+    ``length_m``, ``ascent_m``, ``descent_m`` and whatever ``properties``
+    adds (e.g. ``lambda``, ``replans``, ``agent``).
+    """
+    route, start, goal, vps, pts, summary, steps = _collect(terrain, graph, route_nodes, start, goal, vantage)
+    props = {"kind": "route", **summary, **_clean(dict(properties or {}))}
+    lon, lat, z = pts["route"]
+    line = [_position(a, b, c) for a, b, c in zip(lon, lat, z)]
+    if len(line) == 1:
+        line = line * 2  # a LineString needs two positions; a one-node route stands still
+    feats = [{"type": "Feature", "geometry": {"type": "LineString", "coordinates": line}, "properties": props}]
+
+    def point(kind, node, where, step, extra=None):
+        lo, la, el = where
+        p = {"kind": kind, "node": node, "step": step, "elevation_m": _clean(round(float(el), 2))}
+        if "lambda" in props:
+            p["lambda"] = props["lambda"]
+        p.update(_clean(extra or {}))
+        return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _position(lo, la, el)},
+                "properties": p}
+
+    feats.append(point("start", start, pts["start"], steps.get(start)))
+    feats.append(point("goal", goal, pts["goal"], steps.get(goal)))
+    for i, ((node, step, extra), where) in enumerate(zip(vps, pts["vantage"])):
+        feats.append(point("vantage", node, where, step, {"name": f"V{i + 1}", **extra}))
+    all_lon = np.concatenate([lon, [p[0] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
+    all_lat = np.concatenate([lat, [p[1] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
+    bbox = [round(float(all_lon.min()), 7), round(float(all_lat.min()), 7),
+            round(float(all_lon.max()), 7), round(float(all_lat.max()), 7)]
+    return {"type": "FeatureCollection", "bbox": bbox, "features": feats}
+
+
+def write_geojson(path, terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None):
+    """Write a route as RFC 7946 GeoJSON (WGS 84 lon/lat), atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file (``.geojson``); its folder must exist.
+    terrain : Terrain
+        Georeferenced (transform and CRS).
+    graph : Graph
+        Grid graph of ``terrain``.
+    route_nodes : sequence of int
+        Node ids in walking order; consecutive nodes must be joined by an edge.
+    start, goal : int
+        Node ids (exported as Points).
+    vantage : sequence
+        Node ids, ``(step, node, revealed_edges)`` tuples, or dicts with ``"node"``.
+    properties : dict, optional
+        Extra route properties (``lambda``, ``cost``, ``replans``...); JSON-safe values.
+
+    Returns
+    -------
+    dict
+        The document written.  See :func:`geojson_route` for its features.
+    """
+    doc = geojson_route(terrain, graph, route_nodes, start=start, goal=goal, vantage=vantage,
+                        properties=properties)
+    text = json.dumps(doc, indent=1, allow_nan=False, ensure_ascii=False)
+    _write_text(path, text + "\n", "GeoJSON")
+    return doc
+
+
+# -- GPX -----------------------------------------------------------------------
+def _sub(parent, tag, text=None, **attrs):
+    el = ET.SubElement(parent, f"{{{GPX_NS}}}{tag}", {k: str(v) for k, v in attrs.items()})
+    if text is not None:
+        el.text = str(text)
+    return el
+
+
+def _pt(parent, tag, lon, lat, z, name=None, desc=None, sym=None, kind=None):
+    el = _sub(parent, tag, lat=f"{float(lat):.7f}", lon=f"{float(lon):.7f}")
+    if math.isfinite(z):  # schema order: ele, time, ..., name, cmt, desc, src, link, sym, type
+        _sub(el, "ele", f"{float(z):.2f}")
+    if name is not None:
+        _sub(el, "name", name)
+    if desc is not None:
+        _sub(el, "desc", desc)
+    if sym is not None:
+        _sub(el, "sym", sym)
+    if kind is not None:
+        _sub(el, "type", kind)
+    return el
+
+
+def gpx_route(terrain, graph, route_nodes, *, start, goal, vantage=(), name="terrainnav route",
+              properties=None) -> str:
+    """The GPX 1.1 document :func:`write_gpx` writes, as text."""
+    from . import __version__
+
+    route, start, goal, vps, pts, summary, steps = _collect(terrain, graph, route_nodes, start, goal, vantage)
+    props = {**summary, **_clean(dict(properties or {}))}
+    lam = props.get("lambda")
+    desc = (f"cost {props['cost']:.2f}" + ("" if lam is None else f", lambda {lam:g}")
+            + f", {summary['steps']} steps, {summary['length_m']:,.0f} m, "
+            f"+{summary['ascent_m']:,.0f} m / -{summary['descent_m']:,.0f} m")
+    ET.register_namespace("", GPX_NS)
+    ET.register_namespace("xsi", _XSI)
+    root = ET.Element(f"{{{GPX_NS}}}gpx", {"version": "1.1", "creator": f"terrainnav {__version__}",
+                                           f"{{{_XSI}}}schemaLocation":
+                                               f"{GPX_NS} http://www.topografix.com/GPX/1/1/gpx.xsd"})
+    meta = _sub(root, "metadata")
+    _sub(meta, "name", name)
+    _sub(meta, "desc", desc)
+    lon, lat, z = pts["route"]
+    all_lon = np.concatenate([lon, [p[0] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
+    all_lat = np.concatenate([lat, [p[1] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
+    _sub(meta, "bounds", minlat=f"{all_lat.min():.7f}", minlon=f"{all_lon.min():.7f}",
+         maxlat=f"{all_lat.max():.7f}", maxlon=f"{all_lon.max():.7f}")
+
+    def where(step):
+        return "off the route" if step is None else f"step {step}"
+
+    _pt(root, "wpt", *pts["start"], name="Start", desc=f"node {start}, {where(steps.get(start))}",
+        sym="Flag, Green", kind="start")
+    _pt(root, "wpt", *pts["goal"], name="Goal", desc=f"node {goal}, {where(steps.get(goal))}",
+        sym="Flag, Red", kind="goal")
+    for i, ((node, step, extra), p) in enumerate(zip(vps, pts["vantage"])):
+        more = f", reveals {extra['edges_revealed']} edges first" if "edges_revealed" in extra else ""
+        _pt(root, "wpt", *p, name=f"V{i + 1}", desc=f"vantage point: node {node}, {where(step)}{more}",
+            sym="Summit", kind="vantage")
+    trk = _sub(root, "trk")
+    _sub(trk, "name", name)
+    _sub(trk, "desc", desc)
+    _sub(trk, "type", "route")
+    seg = _sub(trk, "trkseg")
+    for a, b, c in zip(lon, lat, z):
+        _pt(seg, "trkpt", a, b, c)
+    ET.indent(root, space=" ")
+    return ET.tostring(root, encoding="unicode", xml_declaration=False)
+
+
+def write_gpx(path, terrain, graph, route_nodes, *, start, goal, vantage=(), name="terrainnav route",
+              properties=None):
+    """Write a route as a GPX 1.1 track with waypoints, atomically.
+
+    The track has one ``trkpt`` per route node, in order, with ``ele`` in
+    metres; waypoints ``Start``, ``Goal`` and ``V1``, ``V2``... (vantage points)
+    carry ``ele``, ``name``, ``desc``, a Garmin ``sym`` and a ``type``.
+    Arguments as :func:`write_geojson`; ``name`` names the track.
+
+    Returns
+    -------
+    str
+        The document written.
+    """
+    text = gpx_route(terrain, graph, route_nodes, start=start, goal=goal, vantage=vantage, name=name,
+                     properties=properties)
+    text = '<?xml version="1.0" encoding="UTF-8"?>\n' + text + "\n"
+    _write_text(path, text, "GPX")
+    return text
+
+
+def _write_text(path, text, what):
+    try:
+        with atomic_open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    except (FileNotFoundError, IsADirectoryError):
+        raise  # atomic_open's own messages already name the path and the problem
+    except OSError as err:
+        raise OSError(f"{path}: cannot write {what} ({err.strerror or err})") from err

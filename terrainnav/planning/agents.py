@@ -1,0 +1,239 @@
+"""The shortest-path baseline and the paper's reward agent (Algorithm 1).
+
+Both follow :class:`~terrainnav.planning.base.Agent`; ``run_mission`` owns
+the observe / replan / step loop.
+
+- :class:`ShortestPathAgent` follows the shortest path of the known graph
+  and replans only when a blockage on it is seen.
+- :class:`RewardAgent` samples a path tree ``P0`` once per mission from the
+  start on the full map and turns it into the edge utility ``U``; at every
+  (re)plan it samples a fresh tree from its current node on the known graph
+  and follows ``argmax lam * R_obs(P) - cost(P)`` over the tree's paths.
+  ``U`` is *not* recomputed on replan (the paper computes it once, line 3 of
+  Algorithm 1); ``recompute_utility=True`` re-derives it from each replan's
+  tree instead.
+
+Ties: candidates are scored in tree order (root first) and a later one wins
+only when its reward is larger by more than ``1e-9 * (1 + |best|)``.  The
+root is the shortest path found by the very search the SP agent uses, so at
+``lam = 0`` the reward agent takes the SP agent's route at every plan and
+the two missions are identical, trial by trial.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import GoalUnreachable
+from .base import Agent, Knowledge, Plan
+from .sampling import check_sampling_params, short_diverse_paths, shortest_path
+from .utility import PRESETS, UtilityView, check_lambda, edge_utility
+
+#: Relative margin a later candidate needs to beat an earlier one.
+TIE_RTOL = 1e-9
+
+
+class ShortestPathAgent(Agent):
+    """Follow the known graph's shortest path; replan when it is seen blocked.
+
+    >>> from terrainnav.graph import Graph
+    >>> from terrainnav.visibility import Visibility
+    >>> from terrainnav.scenario import Scenario
+    >>> g = Graph.from_edges(3, [[0, 1], [1, 2], [0, 2]], [1.0, 1.0, 5.0])
+    >>> s = Scenario(g, Visibility.incident_only(g), 0, 2)
+    >>> a = ShortestPathAgent(); a.begin(s, np.random.default_rng(0))
+    >>> a.plan(Knowledge(s, 0, np.ones(3, bool), np.zeros(3, bool))).path.tolist()
+    [0, 1, 2]
+    """
+
+    name = "sp"
+
+    def plan(self, knowledge: Knowledge) -> Plan | None:
+        s = knowledge.scenario
+        path, cost = shortest_path(s.graph, knowledge.node, s.goal, open_mask=knowledge.open_mask)
+        if path is None:
+            return None
+        return Plan(path, cost, 0.0, -cost)
+
+
+class RewardAgent(Agent):
+    """The paper's online path-reward maximiser (Algorithm 1).
+
+    Parameters
+    ----------
+    lam : float
+        Weight of the observation reward, finite and >= 0 (0 gives the SP agent).
+    n, r, m : int, default 4, 4, 1
+        Tree branching, depth and obstacle radius (hops), as in the paper.
+    preset : {"paper", "code"}, optional
+        ``"paper"`` (default choices) or ``"code"``: the authors' code's
+        ``obstacle="touching"``, ``keep_duplicates=False``, ``normalization="code"``.
+        Explicit keywords below override the preset.
+    obstacle, keep_duplicates, normalization :
+        See :func:`~terrainnav.planning.sampling.short_diverse_paths` and
+        :func:`~terrainnav.planning.utility.edge_utility`.
+    recompute_utility : bool, default False
+        Re-derive ``U`` from every replan's tree (the paper computes it once).
+    heuristic : bool, default True
+        A* for the tree's children (False: plain Dijkstra; same paths' costs).
+    max_paths : int, default 100_000
+        Tree-size limit (see ``short_diverse_paths``).
+    name : str, optional
+        Name in trials CSV (default ``"lambda=<lam>"``).
+
+    Attributes (after a mission)
+    ----------------------------
+    utility : ndarray of float64, shape (n_edges,)
+        ``U(e)`` of the current mission.
+    """
+
+    def __init__(self, lam, n=4, r=4, m=1, *, preset=None, obstacle=None, keep_duplicates=None,
+                 normalization=None, recompute_utility=False, heuristic=True, max_paths=100_000, name=None):
+        self.lam = check_lambda(lam)
+        if preset is not None and preset not in PRESETS:
+            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+        opts = dict(PRESETS[preset or "paper"])
+        for key, val in (("obstacle", obstacle), ("keep_duplicates", keep_duplicates),
+                         ("normalization", normalization)):
+            if val is not None:
+                opts[key] = val
+        if opts["normalization"] not in ("paper", "code"):
+            raise ValueError(f"normalization must be 'paper' or 'code', got {opts['normalization']!r}")
+        self.n, self.r, self.m, _ = check_sampling_params(n, r, m, opts["obstacle"], max_paths)
+        self.obstacle = opts["obstacle"]
+        self.keep_duplicates = bool(opts["keep_duplicates"])
+        self.normalization = opts["normalization"]
+        self.recompute_utility = bool(recompute_utility)
+        self.heuristic = bool(heuristic)
+        self.max_paths = int(max_paths)
+        self.name = name or f"lambda={self.lam:g}"
+        self.utility = None
+        self._view = None
+        self._rng = None
+
+    def __repr__(self):
+        return (f"RewardAgent(lam={self.lam:g}, n={self.n}, r={self.r}, m={self.m}, obstacle={self.obstacle!r}, "
+                f"keep_duplicates={self.keep_duplicates}, normalization={self.normalization!r})")
+
+    def _tree(self, graph, start, goal, open_mask):
+        return short_diverse_paths(graph, start, goal, n=self.n, r=self.r, m=self.m, rng=self._rng,
+                                   obstacle=self.obstacle, keep_duplicates=self.keep_duplicates,
+                                   open_mask=open_mask, max_paths=self.max_paths, heuristic=self.heuristic)
+
+    def begin(self, scenario, rng: np.random.Generator) -> None:
+        """Sample ``P0`` from the start on the full map and set ``U`` (Algorithm 1, lines 1-3)."""
+        self._rng = rng
+        g = scenario.graph
+        try:
+            tree0 = self._tree(g, scenario.start, scenario.goal, None)
+            self.utility = edge_utility(tree0, normalization=self.normalization)
+        except GoalUnreachable:
+            self.utility = np.zeros(g.n_edges)
+        self._view = UtilityView(scenario.visibility, self.utility)
+
+    def plan(self, knowledge: Knowledge) -> Plan | None:
+        """``argmax R(P)`` over a fresh tree from the current node on the known graph."""
+        s = knowledge.scenario
+        try:
+            tree = self._tree(s.graph, knowledge.node, s.goal, knowledge.open_mask)
+        except GoalUnreachable:
+            return None
+        if self.recompute_utility:
+            self.utility = edge_utility(tree, normalization=self.normalization)
+            self._view = UtilityView(s.visibility, self.utility)
+        counted = tree.counted()
+        idx = np.flatnonzero(counted)
+        lengths = np.diff(tree.ptr)
+        ptr = np.zeros(len(idx) + 1, dtype=np.int64)
+        np.cumsum(lengths[idx], out=ptr[1:])
+        nodes = tree.nodes[np.repeat(counted, lengths)]
+        if self.lam > 0:
+            obs = self._view.rewards(ptr, nodes, knowledge.observed)
+        else:
+            obs = np.zeros(len(idx))
+        cost = tree.cost[idx]
+        reward = self.lam * obs - cost
+        best = 0
+        for j in range(1, len(idx)):
+            if reward[j] > reward[best] + TIE_RTOL * (1.0 + abs(reward[best])):
+                best = j
+        path = nodes[ptr[best]:ptr[best + 1]].copy()
+        return Plan(path, float(cost[best]), float(obs[best]), float(reward[best]),
+                    {"candidates": int(len(idx)), "tree_size": len(tree), "record": int(idx[best]),
+                     "pops": tree.pops})
+
+
+def _parse_value(text):
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def make_agent(spec: str, scenario=None) -> Agent:
+    """An agent from its command-line name.
+
+    ``"sp"``; ``"lambda=L"`` (a :class:`RewardAgent`, options after colons:
+    ``"lambda=3:preset=code:n=8"``); ``"rpp"`` (RPP given the scenario's
+    prior, options after colons: ``"rpp:score=product"``).  The agent's
+    ``name`` is ``spec`` exactly.
+
+    >>> make_agent("lambda=3:n=2").name, make_agent("lambda=3:n=2").n
+    ('lambda=3:n=2', 2)
+    """
+    if not isinstance(spec, str) or not spec.strip():
+        raise ValueError(f"agent spec must be a non-empty string, got {spec!r}")
+    spec = spec.strip()
+    head, *rest = spec.split(":")
+    opts = {}
+    for item in rest:
+        if "=" not in item:
+            raise ValueError(f"agent {spec!r}: option {item!r} must look like key=value")
+        k, v = item.split("=", 1)
+        opts[k.strip().replace("-", "_")] = _parse_value(v.strip())
+    key = head.strip().lower()
+    if key in ("sp", "shortest", "shortest-path"):
+        if opts:
+            raise ValueError(f"agent {spec!r}: sp takes no options")
+        agent = ShortestPathAgent()
+    elif key.startswith(("lambda=", "lam=")):
+        lam = key.split("=", 1)[1]
+        try:
+            lam_v = float(lam)
+        except ValueError:
+            raise ValueError(f"agent {spec!r}: lambda must be a number, got {lam!r}") from None
+        try:
+            agent = RewardAgent(lam_v, **opts)
+        except TypeError as err:
+            raise ValueError(f"agent {spec!r}: {err}") from None
+    elif key == "rpp":
+        from .rpp import RPPAgent  # lazy: RPP is optional and heavy
+
+        if scenario is None:
+            raise ValueError("agent 'rpp' needs the scenario (its prior is the obstacle probabilities)")
+        try:
+            agent = RPPAgent(scenario.probabilities, **opts)
+        except TypeError as err:
+            raise ValueError(f"agent {spec!r}: {err}") from None
+    else:
+        raise ValueError(f"unknown agent {spec!r}; use sp, lambda=L (e.g. lambda=3) or rpp")
+    agent.name = spec
+    return agent
+
+
+def parse_agents(text: str) -> list:
+    """Split a comma-separated agent list (``"sp,lambda=1,lambda=3"``), refusing repeats."""
+    specs = [s.strip() for s in str(text).split(",") if s.strip()]
+    if not specs:
+        raise ValueError("no agents given (e.g. --agents sp,lambda=3)")
+    dup = {s for s in specs if specs.count(s) > 1}
+    if dup:
+        raise ValueError(f"agent {sorted(dup)[0]!r} is listed twice")
+    return specs

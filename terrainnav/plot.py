@@ -716,7 +716,7 @@ def save_preview(path, fig_or_ax, *, dpi=200, min_width_px=_MIN_WIDTH_PX):
     renderer = _renderer(fig)
     if renderer is not None:
         width_in = fig.get_tightbbox(renderer).width + 0.2  # + pad_inches on both sides
-        dpi = max(dpi, math.ceil(min_width_px / width_in))
+        dpi = max(dpi, math.ceil(1.05 * min_width_px / width_in))  # 5%: text extents shift with dpi
     with atomic_path(p, suffix=f".{fmt}") as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", pad_inches=0.1)
     return p

@@ -67,9 +67,9 @@ def oval_edges(graph, center_rc, radii) -> np.ndarray:
     return np.flatnonzero(inside[e[:, 0]] & inside[e[:, 1]]).astype(np.int64)
 
 
-def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None, radii=(5, 3),
+def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None, radii=None,
                     max_range: float = 30, cost: str = "slope", connectivity: int = 4,
-                    height_range=(0, 10), utility_seed: int = 0, separation: int = 12,
+                    height_range=(0, 10), utility_seed: int = 0, separation=None,
                     n=4, r=4, m=1, name=None) -> Scenario:
     """Build the natural-terrain scenario.
 
@@ -84,8 +84,12 @@ def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None,
     obstacles : sequence, optional
         Ovals ``(row, col, a, b)`` in cells (or dicts with ``center_rc`` and
         ``radii``); default three chosen automatically (module docstring).
-    radii : (float, float)
-        Long and short radius, in cells, of the automatic ovals.
+    radii : (float, float), optional
+        Long and short radius, in cells, of the automatic ovals; default
+        ``(5, 3)`` scaled by ``size / 64`` (at least 1).
+    separation : int, optional
+        Least Chebyshev distance, in cells, between automatic oval centres and
+        from them to start and goal; default ``0.18 * size`` rounded (12 at 64).
     max_range : float
         Reach of the ``gate`` visibility, in cells (authors' code: 30).
     cost, connectivity : passed to :func:`terrainnav.graph.grid_graph`.
@@ -102,6 +106,10 @@ def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None,
         from ..visibility import Visibility
         vis = Visibility(graph.n_nodes, graph.n_edges, matrix=vis.matrix(), meta=vis.meta)
     h, w = terrain.shape
+    if radii is None:
+        radii = (max(1.0, 5.0 * max(h, w) / 64), max(1.0, 3.0 * max(h, w) / 64))
+    if separation is None:
+        separation = max(2, round(0.18 * max(h, w)))
     start, goal = _nearest_node(graph, (0, w - 1)), _nearest_node(graph, (h - 1, 0))
     if obstacles is None:
         ovals = auto_obstacles(terrain, graph, start, goal, radii=radii, separation=separation,

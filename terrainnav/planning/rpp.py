@@ -226,7 +226,7 @@ def _check_prior(prior) -> np.ndarray:
     bad = ~(np.isfinite(p) & (p >= 0) & (p <= 1))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"prior[{i}] = {p[i]!r} is not a probability in [0, 1]")
+        raise ValueError(f"prior[{i}] = {float(p[i])!r} is not a probability in [0, 1]")
     p.flags.writeable = False
     return p
 
@@ -235,8 +235,8 @@ def budget_message(n_uncertain: int, max_worlds: int) -> str:
     """The refusal text of RPP's world budget (shared with the CLI)."""
     return (f"RPP would enumerate 2^{n_uncertain} = {2 ** n_uncertain:,} worlds of {n_uncertain} uncertain "
             f"obstacles, over its limit max_worlds={max_worlds:,}; raise it with RPPAgent(..., "
-            f"max_worlds={2 ** n_uncertain}) (or the rpp agent spec/--rpp-max-worlds option), "
-            f"knowing time and memory grow as 2^N")
+            f"max_worlds={2 ** n_uncertain}) or the agent spec 'rpp:max_worlds={2 ** n_uncertain}' "
+            f"(time and memory grow as 2^N)")
 
 
 # -- the world model of one scenario ---------------------------------------

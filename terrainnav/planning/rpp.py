@@ -43,9 +43,9 @@ log = logging.getLogger(__name__)
 
 SCORES = ("sum", "product")
 METHODS = ("batched", "loop")
-#: Nodes per block-diagonal Dijkstra call of the batched method (~8k measured fastest
+#: Nodes per block-diagonal Dijkstra call of the batched method (~32k measured fastest
 #: on the 144-node plateau map: larger graphs make scipy's heap slower per node).
-BATCH_NODES = 1 << 13
+BATCH_NODES = 1 << 15
 
 
 # -- pure helpers ------------------------------------------------------------
@@ -177,25 +177,26 @@ def world_distances(graph, target, worlds, edge_bits, *, always_blocked=None, co
             out[i] = dijkstra(m, directed=True, indices=int(target))[cols]
         return out
     # Strategy: K worlds at a time become one block-diagonal CSR graph (world k
-    # owns nodes k*n .. k*n+n-1); the open arcs of each world are a boolean
-    # mask over the kept arcs, whose cumulative sums give each block's indptr.
-    # One min_only Dijkstra from the K copies of the target reaches every
-    # block from its own copy only (blocks are disconnected).
-    per = max(1, int(batch_nodes) // max(n, 1))
+    # owns nodes k*n .. k*n+n-1) whose structure is built once; a world's
+    # blocked arcs get weight inf (never relaxed), so each chunk only rewrites
+    # the weights.  One min_only Dijkstra from the K copies of the target
+    # reaches every block from its own copy only (blocks are disconnected).
+    per = max(1, min(int(batch_nodes) // max(n, 1), len(worlds)))
+    a = len(tail)
+    base_ip = starts                                                      # (n + 1,) into kept arcs
+    ip = (base_ip[None, :-1] + (np.arange(per, dtype=np.int64) * a)[:, None]).ravel()
+    ip = np.concatenate([ip, [per * a]])
+    idx = (head[None, :] + (np.arange(per, dtype=np.int64) * n)[:, None]).ravel()
+    m = sp.csr_array((np.tile(cost, per), idx, ip), shape=(per * n, per * n))
+    sources = int(target) + n * np.arange(per)
     for lo in range(0, len(worlds), per):
         w = worlds[lo:lo + per]
         k = len(w)
-        ok = (arc_bits[None, :] & w[:, None]) == 0                       # (k, A)
-        c = np.zeros((k, ok.shape[1] + 1), dtype=np.int64)
-        np.cumsum(ok, axis=1, out=c[:, 1:])
-        row_counts = c[:, starts[1:]] - c[:, starts[:-1]]                 # (k, n)
-        ip = np.zeros(k * n + 1, dtype=np.int64)
-        np.cumsum(row_counts.ravel(), out=ip[1:])
-        idx = (head[None, :] + (np.arange(k, dtype=np.int64) * n)[:, None])[ok]
-        data = np.broadcast_to(cost, ok.shape)[ok]
-        m = sp.csr_array((data, idx, ip), shape=(k * n, k * n))
-        d = dijkstra(m, directed=True, indices=int(target) + n * np.arange(k), min_only=True)
-        out[lo:lo + k] = d.reshape(k, n)[:, cols]
+        if k < per:                                                       # pad the last chunk
+            w = np.concatenate([w, np.zeros(per - k, dtype=np.int64)])
+        m.data = np.where((arc_bits[None, :] & w[:, None]) == 0, cost[None, :], np.inf).ravel()
+        d = dijkstra(m, directed=True, indices=sources, min_only=True)
+        out[lo:lo + k] = d.reshape(per, n)[:k, cols]
     return out
 
 

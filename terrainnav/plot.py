@@ -99,6 +99,19 @@ def _frame(terrain, shape=None) -> _Frame:
     return _Frame(terrain.shape, None, col_m, row_m, False)
 
 
+def use_file_backend():
+    """Select matplotlib's Agg backend (files only, no display) unless pyplot is already in use.
+
+    The command-line tools call this: they only ever write images.
+    """
+    import sys
+
+    import matplotlib
+
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+
+
 def _new_ax(ax, figsize=(10.0, 8.0)):
     if ax is not None:
         return ax
@@ -108,9 +121,13 @@ def _new_ax(ax, figsize=(10.0, 8.0)):
     return ax
 
 
-def _nice(x: float) -> float:
-    """Largest 1, 2 or 5 x 10^k not above ``x`` (``x`` > 0)."""
+def _nice(x: float, up: bool = False) -> float:
+    """Largest 1, 2 or 5 x 10^k not above ``x`` (smallest not below it when ``up``); ``x`` > 0."""
     k = math.floor(math.log10(x))
+    if up:
+        for m in (1, 2, 5, 10):
+            if m * 10 ** k >= x:
+                return m * 10 ** k
     for m in (5, 2, 1):
         if m * 10 ** k <= x:
             return m * 10 ** k
@@ -131,7 +148,8 @@ def plot_terrain(terrain, ax=None, *, contours=True, contour_interval=None, colo
     contours : bool
         Draw contour lines; every fifth (the index contour) is thicker and labelled in metres.
     contour_interval : float, optional
-        Metres between contours; default picks a round interval giving about 10-25 lines.
+        Metres between contours; default a round interval giving at most about 10 lines
+        over the relief.
     colorbar : bool
         Add an elevation colour bar.
     vert_exag : float, optional
@@ -172,7 +190,7 @@ def plot_terrain(terrain, ax=None, *, contours=True, contour_interval=None, colo
     if not valid.all():
         ax.set_facecolor("#bdbdbd")
     if contours and zmax > zmin:
-        interval = contour_interval or _nice((zmax - zmin) / 12.0)
+        interval = contour_interval or _nice((zmax - zmin) / 10.0, up=True)
         levels = np.arange(math.ceil(zmin / interval) * interval, zmax + 1e-9, interval)
         if len(levels):
             X, Y = fr.xy(*np.meshgrid(np.arange(z.shape[0]), np.arange(z.shape[1]), indexing="ij"))
@@ -249,12 +267,13 @@ def route_reveals(visibility, route, observed=None):
     return out
 
 
-def route_vantage_points(graph, visibility, route, k=3, observed=None):
+def route_vantage_points(graph, visibility, route, k=3, observed=None, candidates=None):
     """The (at most ``k``) nodes of ``route`` that reveal the most far-off edges first.
 
     Edges incident to a node do not count (every node sees those).  Returns
     ``[(step, node, revealed_edges), ...]`` in walking order; nodes revealing
-    nothing beyond their own edges are never vantage points.
+    nothing beyond their own edges are never vantage points.  ``candidates``
+    (node ids, e.g. ``Mission.vantage_points``) restricts the choice.
 
     Examples
     --------
@@ -267,7 +286,9 @@ def route_vantage_points(graph, visibility, route, k=3, observed=None):
     """
     reveals = route_reveals(visibility, route, observed)
     far = [np.setdiff1d(r, graph.incident_edges(int(v))).size for v, r in zip(route, reveals)]
-    order = sorted((i for i in range(len(route)) if far[i] > 0), key=lambda i: (-far[i], i))[:k]
+    allowed = None if candidates is None else {int(v) for v in candidates}
+    order = sorted((i for i in range(len(route)) if far[i] > 0 and (allowed is None or int(route[i]) in allowed)),
+                   key=lambda i: (-far[i], i))[:k]
     return [(i, int(route[i]), reveals[i]) for i in sorted(order)]
 
 
@@ -437,6 +458,20 @@ def _place_labels(ax, items, avoid_xy=(), avoid_artists=()):
     return placed
 
 
+def _outside_legend(ax, handles, where):
+    """A legend beside (``"right"``) or under (``"below"``, clear of the axis labels) the map."""
+    from matplotlib.transforms import offset_copy
+
+    if where == "right":
+        return ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                         frameon=False, fontsize=9)
+    if where == "below":
+        under = offset_copy(ax.transAxes, fig=ax.figure, y=-40, units="points")
+        return ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=under,
+                         borderaxespad=0.0, frameon=False, fontsize=9, ncol=2, columnspacing=1.2)
+    raise ValueError(f"legend must be 'right', 'below' or None, got {where!r}")
+
+
 def label_boxes(ax):
     """Display-space boxes of the point labels :func:`plot_mission` placed (for checks)."""
     renderer = _renderer(ax.figure)
@@ -474,9 +509,9 @@ def _lam_of(lam, plan, mission):
     if isinstance(name, str):
         if name == "sp":
             return 0.0
-        if name.startswith("lambda="):
+        if name.startswith(("lambda=", "lam=")):
             try:
-                return float(name.split("=", 1)[1])
+                return float(name.split("=", 1)[1].split(":", 1)[0])
             except ValueError:
                 pass
     lam = getattr(agent, "lam", None)
@@ -506,7 +541,7 @@ def mission_caption(*, cost=None, obs_reward=None, lam=None, replans=None, reach
 
 
 def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None, start=None, goal=None,
-                 obstacles=None, blocked=None, vantage=3, title=None, legend=True):
+                 obstacles=None, blocked=None, vantage=3, title=None, legend="right"):
     """A mission preview: terrain, route(s), vantage points, obstacles and a caption.
 
     Parameters
@@ -533,8 +568,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         reveals first shaded in its colour (0 for none).
     title : str, optional
         First title line (default: the scenario's name or "Mission preview").
-    legend : bool
-        Legend to the right of the map.
+    legend : {"right", "below", None}
+        Where the legend goes (outside the map), or no legend.
 
     Returns
     -------
@@ -550,6 +585,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
     start = s0 if start is None else int(start)
     goal = g0 if goal is None else int(goal)
     obstacles = obs0 if obstacles is None else tuple(obstacles)
+    if blocked is None and mission is not None:
+        blocked = getattr(mission, "blocked", None)
     blocked = set() if blocked is None else {int(i) for i in blocked}
     for i in blocked:
         if not 0 <= i < len(obstacles):
@@ -584,8 +621,12 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
 
     # vantage points along the route actually walked (or the intended one)
     route = walked if walked is not None and len(walked) else intended
-    vps = route_vantage_points(graph, vis, route, k=vantage) if (vis is not None and route is not None
-                                                                  and vantage > 0) else []
+    cands = list(getattr(mission, "vantage_points", None) or []) if mission is not None else []
+    vps = route_vantage_points(graph, vis, route, k=vantage, candidates=cands or None) if (
+        vis is not None and route is not None and vantage > 0) else []
+    uncertain = np.zeros(graph.n_edges, dtype=bool)
+    for o in obstacles:
+        uncertain[o.edges] = True
     if vps:
         cols = [VANTAGE_COLOURS[i % len(VANTAGE_COLOURS)] for i in range(len(vps))]
         img = _cell_overlay(shape, [_edge_cells(graph, e) for _, _, e in vps], cols)
@@ -642,8 +683,10 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         (x,), (y,) = xy([node])
         c = VANTAGE_COLOURS[i % len(VANTAGE_COLOURS)]
         ax.scatter([x], [y], marker="^", s=150, facecolor=c, edgecolor="black", lw=1.4, zorder=6)
+        n_obs = int(uncertain[edges].sum())
+        extra = f", {n_obs} uncertain" if n_obs else ""
         handles.append(Patch(facecolor=c, alpha=0.6, edgecolor="black",
-                             label=f"V{i + 1} (step {step}) reveals {len(edges)} edges first"))
+                             label=f"V{i + 1} (step {step}): sees {len(edges)} new edges{extra}"))
         labels.append((f"V{i + 1}", (x, y), "black"))
     for label, node, marker, colour, size in (("Start", start, "o", OKABE_ITO["green"], 150),
                                               ("Goal", goal, "*", OKABE_ITO["orange"], 320)):
@@ -676,7 +719,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         cost = graph.path_cost(intended)
     obs_reward = getattr(plan, "obs_reward", None)
     if obs_reward is None and mission is not None:
-        obs_reward = getattr(mission, "obs_reward", None)
+        first = (getattr(mission, "plans", None) or [None])[0]
+        obs_reward = getattr(first, "obs_reward", getattr(mission, "obs_reward", None))
     caption = mission_caption(
         cost=None if cost is None else float(cost), obs_reward=None if obs_reward is None else float(obs_reward),
         lam=_lam_of(lam, plan, mission),
@@ -685,8 +729,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         steps=None if mission is None else getattr(mission, "steps", None))
     ax.set_title(f"{title or name or 'Mission preview'}\n{caption}", fontsize=11)
     if legend and handles:
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-                  frameon=False, fontsize=9)
+        _outside_legend(ax, handles, legend)
     _place_labels(ax, labels, avoid_xy=np.array(pts) if pts else (), avoid_artists=decorations)
     return ax
 
@@ -819,8 +862,8 @@ def _node_grid(graph, values, shape):
 def _map_parts(m):
     terrain, graph, vis = m.terrain, m.graph, m.visibility
     if vis is None:
-        raise ValueError("the map has no visibility; rebuild it with `terrainnav build-graph` (visibility "
-                         "is computed by default unless switched off)")
+        raise ValueError("the map has no visibility; rebuild it with `terrainnav build-graph DEM -o MAP.npz "
+                         "--visibility gate` (or los)")
     if graph.node_rc is None:
         raise ValueError("the visibility summary needs a grid graph (graph.node_rc is None)")
     return terrain, graph, vis, _frame(terrain, graph.grid_shape)
@@ -845,7 +888,7 @@ def plot_visibility_counts(m, ax=None, *, cmap="viridis"):
     return ax
 
 
-def _terrain_lines(ax, terrain, fr, n=10):
+def _terrain_lines(ax, terrain, fr, n=6):
     if terrain is None:
         return
     z = np.where(terrain.valid, terrain.elevation, np.nan)
@@ -853,9 +896,9 @@ def _terrain_lines(ax, terrain, fr, n=10):
     if not hi > lo:
         return
     X, Y = fr.xy(*np.meshgrid(np.arange(z.shape[0]), np.arange(z.shape[1]), indexing="ij"))
-    step = _nice((hi - lo) / n)
+    step = _nice((hi - lo) / n, up=True)
     levels = np.arange(math.ceil(lo / step) * step, hi + 1e-9, step)
-    ax.contour(X, Y, np.ma.masked_invalid(z), levels=levels, colors="white", linewidths=0.5, alpha=0.7, zorder=1)
+    ax.contour(X, Y, np.ma.masked_invalid(z), levels=levels, colors="white", linewidths=0.5, alpha=0.55, zorder=1)
 
 
 def plot_vantage_points(m, ax=None, *, k=5, legend="right"):
@@ -890,13 +933,9 @@ def plot_vantage_points(m, ax=None, *, k=5, legend="right"):
         labels.append((f"V{i + 1}", (x, y), "black"))
         pts.append((x, y))
     handles.append(Line2D([], [], marker="^", ls="", ms=10, mfc="white", mec="black", label="vantage point"))
-    if legend == "right":
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-                  frameon=False, fontsize=9)
-    elif legend == "below":
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), borderaxespad=0.0,
-                  frameon=False, fontsize=9, ncol=2)
-    ax.set_title(f"Best {len(best)} vantage points (greedy cover)")
+    if legend:
+        _outside_legend(ax, handles, legend)
+    ax.set_title("Best vantage point" if len(best) == 1 else f"Best {len(best)} vantage points (greedy cover)")
     _place_labels(ax, labels, avoid_xy=np.array(pts) if pts else ())
     return ax
 

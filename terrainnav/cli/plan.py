@@ -1,0 +1,178 @@
+"""``terrainnav plan MAP.npz|SCENARIO.json --start … --goal … --lambda L [--truth-seed S]``.
+
+Prints the reward agent's intended route from the start (its first plan:
+``argmax lam * R_obs - cost`` over a sampled tree), its cost, its observation
+reward, the shortest path's cost for comparison, and the vantage points on
+the route: nodes whose view adds utility from edges they do not touch.  With
+obstacles (``--obstacles``/``--auto-obstacles`` on a map, or a scenario's own)
+and ``--truth-seed S`` it draws the true blockages from the obstacle
+probabilities with seed ``S``, flies the mission and prints the realised cost,
+the replans and the vantage points visited.
+"""
+
+from __future__ import annotations
+
+import json
+
+import click
+import numpy as np
+
+from .options import CLIError, OneLineCommand, goal_opt, handle_errors, json_opt, point_mode_options, seed_opt, start_opt
+from .scenario import build_scenario, load_source, parse_radii
+
+#: How many vantage points are listed.
+TOP_VANTAGE = 10
+
+
+def _where(graph, v):
+    if graph.node_rc is None:
+        return {"node": int(v)}
+    return {"node": int(v), "row": int(graph.node_rc[v, 0]), "col": int(graph.node_rc[v, 1])}
+
+
+def route_vantage_points(scenario, path, utility, top=TOP_VANTAGE):
+    """Nodes of ``path`` whose view newly adds utility from edges not incident to them.
+
+    Returns dicts ``node, (row, col), gain`` (utility of those remote edges),
+    best first (ties: earlier on the route), at most ``top``.
+    """
+    g, vis = scenario.graph, scenario.visibility
+    seen = np.zeros(g.n_edges, dtype=bool)
+    out = []
+    for j, v in enumerate(path[:-1].tolist()):
+        row = vis.row(v)
+        new = row[~seen[row]]
+        seen[new] = True
+        ends = g.edges[new]
+        remote = new[(ends[:, 0] != v) & (ends[:, 1] != v)]
+        gain = float(utility[remote].sum())
+        if gain > 0:
+            out.append((gain, j, v))
+    out.sort(key=lambda t: (-t[0], t[1]))
+    return [{**_where(g, v), "step": j, "gain": round(gain, 6)} for gain, j, v in out[:top]]
+
+
+def plan_report(scenario, lam, *, seed=0, truth_seed=None, agent_kw=None):
+    """Everything ``plan`` prints, as a JSON-ready dict (and the Mission when flown)."""
+    from ..mission import run_mission
+    from ..planning.agents import RewardAgent
+    from ..planning.base import Knowledge
+    from ..planning.sampling import shortest_path
+
+    g = scenario.graph
+    agent = RewardAgent(lam, **(agent_kw or {}))
+    sp_path, sp_cost = shortest_path(g, scenario.start, scenario.goal)
+    if sp_path is None:
+        from ..errors import GoalUnreachable
+
+        raise GoalUnreachable(f"goal node {scenario.goal} cannot be reached from start node {scenario.start} "
+                              f"on this map")
+    rng = np.random.default_rng(seed)
+    agent.begin(scenario, rng)
+    k = Knowledge(scenario, scenario.start, np.ones(g.n_edges, bool), np.zeros(g.n_edges, bool), 0,
+                  [scenario.start])
+    plan = agent.plan(k)
+    report = {
+        "agent": agent.name,
+        "start": _where(g, scenario.start),
+        "goal": _where(g, scenario.goal),
+        "route": [(_where(g, v)) for v in plan.path.tolist()],
+        "cost": plan.cost,
+        "obs_reward": plan.obs_reward,
+        "reward": plan.reward,
+        "shortest_cost": sp_cost,
+        "detour": plan.cost - sp_cost,
+        "candidates": plan.info.get("candidates"),
+        "vantage_points": route_vantage_points(scenario, plan.path, agent.utility),
+        "obstacles": scenario.n_obstacles,
+        "mission": None,
+    }
+    mission = None
+    if truth_seed is not None:
+        if scenario.n_obstacles == 0:
+            raise CLIError("--truth-seed needs obstacles (--obstacles, --auto-obstacles or a scenario)")
+        real = scenario.draw_realization(np.random.default_rng(truth_seed))
+        mission = run_mission(scenario, real, RewardAgent(lam, **(agent_kw or {})), np.random.default_rng(seed))
+        report["mission"] = {
+            "blocked_obstacles": list(real), "reached": mission.reached, "status": mission.status,
+            "cost": mission.cost, "true_shortest_cost": mission.true_cost, "replans": mission.replans,
+            "steps": mission.steps, "plan_ms": round(mission.plan_ms, 3),
+            "vantage_points": [_where(g, v) for v in mission.vantage_points],
+            "path": [_where(g, v) for v in mission.path.tolist()],
+        }
+    return report, plan, mission
+
+
+def _fmt_node(d):
+    return f"({d['row']},{d['col']})" if "row" in d else f"node {d['node']}"
+
+
+def format_report(rep) -> str:
+    lines = [f"agent {rep['agent']}: start {_fmt_node(rep['start'])} -> goal {_fmt_node(rep['goal'])}"]
+    route = " ".join(_fmt_node(d) for d in rep["route"])
+    lines.append(f"route ({len(rep['route'])} nodes): {route}")
+    lines.append(f"cost {rep['cost']:.4f} (shortest path {rep['shortest_cost']:.4f}, detour {rep['detour']:+.4f})")
+    lines.append(f"observation reward {rep['obs_reward']:.4f}, reward {rep['reward']:.4f} "
+                 f"({rep['candidates']} candidate paths)")
+    if rep["vantage_points"]:
+        vp = ", ".join(f"{_fmt_node(d)} step {d['step']} gain {d['gain']:.3f}" for d in rep["vantage_points"])
+        lines.append(f"vantage points on the route: {vp}")
+    else:
+        lines.append("vantage points on the route: none")
+    m = rep["mission"]
+    if m is not None:
+        lines.append(f"mission: blocked obstacles {m['blocked_obstacles'] or 'none'}; "
+                     f"{'reached the goal' if m['reached'] else 'did not reach the goal (' + m['status'] + ')'}; "
+                     f"realised cost {m['cost']:.4f} (true shortest {m['true_shortest_cost']:.4f}), "
+                     f"{m['replans']} replans, {m['steps']} steps, {m['plan_ms']:.1f} ms planning")
+        vps = ", ".join(_fmt_node(d) for d in m["vantage_points"]) or "none"
+        lines.append(f"vantage points visited: {vps}")
+    return "\n".join(lines)
+
+
+@click.command("plan", cls=OneLineCommand)
+@click.argument("source", metavar="MAP.npz|SCENARIO.json", type=click.Path(dir_okay=False))
+@start_opt(required=False)
+@goal_opt(required=False)
+@point_mode_options
+@click.option("--lambda", "lam", type=float, default=3.0, show_default=True,
+              help="Weight of the observation reward (0 = shortest path).")
+@click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each (maps).")
+@click.option("--auto-obstacles", "auto", type=click.IntRange(min=1), help="K ovals along the shortest path (maps).")
+@click.option("--radii", help="Oval radii A,B in cells for --auto-obstacles.")
+@click.option("--p", "p", type=click.FloatRange(0, 1), default=0.5, show_default=True,
+              help="Blockage probability of each obstacle (maps).")
+@click.option("--truth-seed", type=int, help="Draw the true blockages with this seed and fly the mission.")
+@click.option("--n", "n", type=int, default=4, show_default=True, help="Virtual obstacles per tree node.")
+@click.option("--r", "r", type=int, default=4, show_default=True, help="Tree depth.")
+@click.option("--m", "m", type=int, default=1, show_default=True, help="Virtual obstacle radius (hops).")
+@click.option("--preset", type=click.Choice(["paper", "code"]), default="paper", show_default=True,
+              help="Sampling/utility choices of the paper or of its authors' code.")
+@click.option("--max-paths", type=int, default=100_000, show_default=True, help="Tree-size limit.")
+@seed_opt
+@json_opt
+@handle_errors
+def command(source, start, goal, point_mode, lam, obstacles, auto, radii, p, truth_seed, n, r, m, preset,
+            max_paths, seed, as_json):
+    """Plan a route that trades walking for views; optionally fly it on drawn blockages."""
+    the_map, scenario = load_source(source)
+    if scenario is None:
+        if start is None or goal is None:
+            raise CLIError("plan MAP.npz needs --start and --goal")
+        scenario = build_scenario(the_map, start, goal, obstacles=obstacles, auto=auto, p=p,
+                                  radii=parse_radii(radii), point_mode=point_mode or "rowcol")
+    else:
+        if obstacles is not None or auto is not None:
+            raise CLIError("a scenario brings its own obstacles; --obstacles/--auto-obstacles are for maps")
+        if start is not None or goal is not None:
+            from dataclasses import replace
+
+            from .options import resolve_point
+
+            mode = point_mode or "rowcol"
+            s = resolve_point(scenario.terrain, scenario.graph, start, mode, name="--start") if start else scenario.start
+            g = resolve_point(scenario.terrain, scenario.graph, goal, mode, name="--goal") if goal else scenario.goal
+            scenario = replace(scenario, start=s, goal=g)
+    rep, _plan, _mission = plan_report(scenario, lam, seed=seed, truth_seed=truth_seed,
+                                       agent_kw=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths))
+    click.echo(json.dumps(rep, indent=1) if as_json else format_report(rep))

@@ -12,8 +12,13 @@ visibility issue (#3) below the container.
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 import scipy.sparse as sp
+
+from ._validation import as_float_grid, check_finite_nonneg
 
 
 class Visibility:
@@ -127,3 +132,342 @@ def incident_matrix(graph):
     src = np.repeat(np.arange(graph.n_nodes, dtype=np.int64), np.diff(graph.indptr))
     return sp.csr_array((np.ones(graph.n_arcs, bool), (src, graph.edge_id)),
                         shape=(graph.n_nodes, graph.n_edges))
+
+
+# ---------------------------------------------------------------------------
+# viewshed and build (issue #3)
+# ---------------------------------------------------------------------------
+
+#: Visibility models: ``"los"`` (GIS line of sight) and ``"gate"`` (the paper's).
+MODELS = ("los", "gate")
+#: Units of ``max_range``: cell steps (default) or the units of ``cell_size``.
+RANGE_UNITS = ("cells", "m")
+#: Mean Earth radius (metres) used for the curvature correction.
+EARTH_RADIUS = 6371008.8
+#: Relative height tolerance: a crossing (``los``) or a cell (``gate``) must rise
+#: more than ``TOLERANCE * max(1, max |height|)`` above the sight line or the
+#: observer to block, so equal heights never block and rounding never decides.
+TOLERANCE = 1e-9
+#: ``build`` switches to on-demand rows when the full matrix would need more.
+DEFAULT_MAX_BYTES = 1 << 30
+_BUF_BYTES = 64 << 20
+
+
+def _check_model(model):
+    if model not in MODELS:
+        raise ValueError(f"unknown visibility model {model!r}; choose one of {MODELS}")
+    return model
+
+
+def _check_range(max_range, range_units):
+    if range_units not in RANGE_UNITS:
+        raise ValueError(f"unknown range_units {range_units!r}; choose one of {RANGE_UNITS}")
+    if max_range is None:
+        return math.inf
+    return check_finite_nonneg(max_range, "max_range")
+
+
+def _check_cell_size(cell_size):
+    try:
+        cs = tuple(float(c) for c in cell_size)
+    except (TypeError, ValueError):
+        raise ValueError(f"cell_size must be two positive numbers (row, col), got {cell_size!r}") from None
+    if len(cs) != 2 or not all(math.isfinite(c) and c > 0 for c in cs):
+        raise ValueError(f"cell_size must be two positive numbers (row, col), got {cell_size!r}")
+    return cs
+
+
+def _check_model_options(model, target_height, curvature):
+    if model == "gate" and target_height != 0.0:
+        raise ValueError(f"target_height={target_height!r} only applies to model 'los' (gate ignores it)")
+    if model == "gate" and curvature:
+        raise ValueError("curvature only applies to model 'los' (gate compares raw heights)")
+
+
+def _grid_heights(heights, valid):
+    """float64 copy-on-need of ``heights`` with NaN wherever there is no data."""
+    h = as_float_grid(heights, "heights")
+    if np.isinf(h).any():
+        r, c = np.argwhere(np.isinf(h))[0]
+        raise ValueError(f"heights holds an infinite value at (row {r}, col {c})")
+    if valid is not None:
+        v = np.asarray(valid)
+        if v.shape != h.shape:
+            raise ValueError(f"valid has shape {v.shape}, heights {h.shape}")
+        v = v.astype(bool)
+        bad = np.isnan(h) & v
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise ValueError(f"heights is NaN at (row {r}, col {c}) where valid says there is data")
+        h = np.where(v, h, np.nan)  # a new array: the caller's is never touched
+    return h
+
+
+def _tolerance(h):
+    finite = h[np.isfinite(h)]
+    scale = float(np.abs(finite).max()) if finite.size else 1.0
+    return TOLERANCE * max(1.0, scale)
+
+
+def _window_half(range_, rs):
+    """Half-size (rows, cols) of the window that holds every cell in range."""
+    if math.isinf(range_):
+        return None
+    return max(1, int(math.floor(range_ / rs[0]))), max(1, int(math.floor(range_ / rs[1])))
+
+
+def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_height=0.0,
+             max_range=None, cell_size=(1.0, 1.0), curvature=False, refraction=0.13, valid=None,
+             range_units="cells"):
+    """Cells visible from the cell ``(row, col)``.
+
+    Parameters
+    ----------
+    heights : array_like of float, shape (H, W)
+        Terrain heights; NaN is nodata.  Never modified.
+    row, col : int
+        The observer's cell.
+    model : {"los", "gate"}
+        ``"los"``: exact GIS line of sight from the eye (ground +
+        ``observer_height``) to the target (ground + ``target_height``); the
+        terrain between is sampled at every crossing of a row or column line,
+        interpolated linearly along that line (docs/visibility.md).
+        ``"gate"``: the paper's model: along the ray, sight reaches every cell
+        up to and including the first one higher than the observer's ground
+        + ``observer_height``; ``target_height`` and ``curvature`` do not apply.
+    observer_height, target_height : float
+        Metres (the units of ``heights``), finite and >= 0.
+    max_range : float or None
+        Largest centre-to-centre distance of a visible cell, in cell steps
+        (``range_units="cells"``, so 30 is the authors' 30 cells) or in the
+        units of ``cell_size`` (``range_units="m"``).  None: unlimited.
+    cell_size : tuple of float
+        ``(row_size, col_size)`` in metres; used by curvature and by
+        ``range_units="m"`` (the ``los`` test is otherwise scale free).
+    curvature : bool
+        ``los`` only: lower terrain at distance ``d`` by
+        ``(1 - refraction) d**2 / (2 R)``, ``R`` = 6 371 008.8 m.
+    refraction : float
+        Refraction coefficient of the curvature correction.
+    valid : array_like of bool, shape (H, W), optional
+        False marks nodata (heights there are ignored).
+    range_units : {"cells", "m"}
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True where visible.  The observer's cell and its (data) 8 neighbours
+        are always visible; nodata cells never block and are never visible.
+
+    Examples
+    --------
+    A wall hides what lies behind it:
+
+    >>> z = [[0, 0, 0, 0, 0], [0, 0, 0, 5, 0], [0, 0, 0, 5, 0], [0, 0, 0, 5, 0]]
+    >>> viewshed(z, 2, 1).astype(int)
+    array([[1, 1, 1, 1, 0],
+           [1, 1, 1, 1, 0],
+           [1, 1, 1, 1, 0],
+           [1, 1, 1, 1, 0]])
+    >>> viewshed(z, 2, 1, model="gate", max_range=1).astype(int)
+    array([[0, 0, 0, 0, 0],
+           [1, 1, 1, 0, 0],
+           [1, 1, 1, 0, 0],
+           [1, 1, 1, 0, 0]])
+    """
+    from ._kernels.gate import gate_window
+    from ._kernels.los import los_window
+
+    _check_model(model)
+    oh = check_finite_nonneg(observer_height, "observer_height")
+    th = check_finite_nonneg(target_height, "target_height")
+    range_ = _check_range(max_range, range_units)
+    cs = _check_cell_size(cell_size)
+    refraction = float(refraction)
+    if not math.isfinite(refraction):
+        raise ValueError(f"refraction must be finite, got {refraction!r}")
+    _check_model_options(model, th, curvature)
+    h = _grid_heights(heights, valid)
+    H, W = h.shape
+    r0, c0 = _check_observer(h, row, col)
+    rs = cs if range_units == "m" else (1.0, 1.0)
+    half = _window_half(range_, rs)
+    if half is None:
+        rlo, rhi, clo, chi = 0, H, 0, W
+    else:
+        rlo, rhi = max(0, r0 - half[0]), min(H, r0 + half[0] + 1)
+        clo, chi = max(0, c0 - half[1]), min(W, c0 + half[1] + 1)
+    win = np.zeros((rhi - rlo, chi - clo), dtype=bool)
+    tol = _tolerance(h)
+    range2 = range_ * range_
+    if model == "los":
+        kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
+        los_window(h, r0, c0, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2, range2,
+                   rlo, clo, win)
+    else:
+        gate_window(h, r0, c0, h[r0, c0] + oh + tol, rs[0] ** 2, rs[1] ** 2, range2, rlo, clo, win)
+    out = np.zeros((H, W), dtype=bool)
+    out[rlo:rhi, clo:chi] = win
+    return out
+
+
+def _check_observer(h, row, col):
+    for name, v in (("row", row), ("col", col)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (numbers.Integral, np.integer)):
+            raise ValueError(f"observer {name} must be an integer, got {v!r}")
+    r0, c0 = int(row), int(col)
+    H, W = h.shape
+    if not (0 <= r0 < H and 0 <= c0 < W):
+        raise ValueError(f"observer (row {r0}, col {c0}) is outside the {H}x{W} grid")
+    if np.isnan(h[r0, c0]):
+        raise ValueError(f"observer (row {r0}, col {c0}) is on a nodata cell")
+    return r0, c0
+
+
+def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, target_height=0.0,
+          curvature=False, lazy=None, progress=False, refraction=0.13, range_units="cells",
+          max_bytes=DEFAULT_MAX_BYTES):
+    """``vis(v)`` for every node of a grid graph: the edges whose two end cells ``v`` sees.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        Its ``elevation`` (metres, NaN nodata) and ``cell_size`` are used, so
+        ``observer_height`` is in metres; ``gate`` with ``observer_height=0``
+        gives the same answer on the normalised ``heights``.
+    graph : Graph
+        A grid graph of ``terrain`` (``node_rc`` and ``grid_shape`` set).
+    model, observer_height, max_range, target_height, curvature, refraction, range_units
+        As in :func:`viewshed` (``max_range`` in cells by default).
+    lazy : bool or None
+        True: rows are computed when first asked for (and cached); False: all
+        rows now; None: all rows now unless the matrix is estimated (from a
+        sample of observers) to need more than ``max_bytes``.
+    progress : bool
+        Show a tqdm progress bar over blocks of observers.
+    max_bytes : int
+        Memory budget of the full matrix for ``lazy=None``.
+
+    Returns
+    -------
+    Visibility
+        Nodes x undirected edges; every node's incident edges included.
+        ``meta`` records the model and its parameters.
+
+    Examples
+    --------
+    >>> from terrainnav.terrain import Terrain
+    >>> from terrainnav.graph import grid_graph
+    >>> t = Terrain.from_array([[0., 0., 0., 0.], [0., 3., 0., 0.]])
+    >>> g = grid_graph(t, 4)
+    >>> vis = build(t, g, model="gate")
+    >>> vis.counts().tolist()   # node 4, at (1, 0), sees past the 3 at (1, 1) only to (0, 1)
+    [7, 10, 8, 8, 4, 10, 7, 8]
+    >>> vis.row(4).tolist()      # edges 0-1, 0-4, 1-5 and 4-5
+    [0, 1, 3, 7]
+    """
+    from ._kernels import gate as kgate
+    from ._kernels import los as klos
+
+    _check_model(model)
+    oh = check_finite_nonneg(observer_height, "observer_height")
+    th = check_finite_nonneg(target_height, "target_height")
+    range_ = _check_range(max_range, range_units)
+    refraction = float(refraction)
+    if not math.isfinite(refraction):
+        raise ValueError(f"refraction must be finite, got {refraction!r}")
+    _check_model_options(model, th, curvature)
+    if lazy not in (None, True, False):
+        raise ValueError(f"lazy must be True, False or None, got {lazy!r}")
+    if graph.node_rc is None or graph.grid_shape is None:
+        raise ValueError("visibility needs a grid graph (node_rc and grid_shape set)")
+    if tuple(graph.grid_shape) != tuple(terrain.shape):
+        raise ValueError(f"graph grid {graph.grid_shape} does not match terrain {terrain.shape}")
+    rc = graph.node_rc
+    if not terrain.valid[rc[:, 0], rc[:, 1]].all():
+        raise ValueError("a graph node sits on a nodata cell of the terrain")
+
+    h = np.ascontiguousarray(np.where(terrain.valid, terrain.elevation, np.nan), dtype=np.float64)
+    H, W = h.shape
+    cs = terrain.cell_size
+    rs = cs if range_units == "m" else (1.0, 1.0)
+    half = _window_half(range_, rs) or (H, W)
+    half_r, half_c = min(half[0], H), min(half[1], W)
+    tol = _tolerance(h)
+    range2 = range_ * range_
+    kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
+    node_of_cell = graph.node_of_cell()
+    indptr = np.ascontiguousarray(graph.indptr)
+    indices = np.ascontiguousarray(graph.indices)
+    edge_id = np.ascontiguousarray(graph.edge_id)
+    rc = np.ascontiguousarray(rc)
+    n, e = graph.n_nodes, graph.n_edges
+    meta = {"model": model, "observer_height": oh, "max_range": None if math.isinf(range_) else range_,
+            "range_units": range_units, "target_height": th if model == "los" else None,
+            "curvature": bool(curvature) if model == "los" else None,
+            "refraction": refraction if (model == "los" and curvature) else None,
+            "heights": "elevation (metres)", "tolerance": tol,
+            "sampling": ("row/column line crossings, linear interpolation" if model == "los"
+                         else "cells whose interior the open segment crosses")}
+
+    def block(obs):
+        """(counts, flat ids) of the observers ``obs`` (node ids), one parallel call."""
+        obs = np.asarray(obs, dtype=np.int64)
+        counts = np.zeros(len(obs), dtype=np.int64)
+        buf = np.empty((len(obs), cap), dtype=np.int64)
+        orr, occ = np.ascontiguousarray(rc[obs, 0]), np.ascontiguousarray(rc[obs, 1])
+        if model == "los":
+            klos.los_block(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
+                           range2, half_r, half_c, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+        else:
+            kgate.gate_block(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c,
+                             node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+        keep = np.arange(cap)[None, :] < counts[:, None]
+        return counts, buf[keep]
+
+    max_deg = int(np.diff(indptr).max()) if n else 0
+    cells = min(H, 2 * half_r + 1) * min(W, 2 * half_c + 1)
+    cap = max(1, min(e + max_deg, max_deg * (cells + 1)))
+    bsize = int(max(1, min(4096, _BUF_BYTES // (8 * cap), n)))
+
+    if lazy is None:
+        sample = np.unique(np.linspace(0, n - 1, min(n, 64)).astype(np.int64))
+        counts, _ = block(sample)
+        est = float(counts.mean() + max_deg) * n * 9 * 3  # int64 index + bool, x3 for assembly copies
+        lazy = est > max_bytes
+        meta["estimated_bytes"] = int(est)
+    meta["lazy"] = bool(lazy)
+
+    if lazy:
+        def row_fn(v):
+            return block([v])[1]
+        return Visibility(n, e, row_fn=row_fn, meta=meta)
+
+    starts = range(0, n, bsize)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=n, desc=f"visibility ({model})", unit="node")
+    all_counts = np.zeros(n, dtype=np.int64)
+    chunks = []
+    try:
+        for s0 in starts:
+            obs = np.arange(s0, min(n, s0 + bsize))
+            counts, ids = block(obs)
+            all_counts[obs] = counts
+            chunks.append(ids)
+            if bar is not None:
+                bar.update(len(obs))
+    finally:
+        if bar is not None:
+            bar.close()
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(all_counts, out=ptr[1:])
+    idx = np.concatenate(chunks) if chunks else np.empty(0, np.int64)
+    # rows arrive sorted, unique and with the incident edges: no sparse sum needed
+    mat = sp.csr_array((np.ones(len(idx), dtype=bool), idx, ptr), shape=(n, e))
+    return Visibility(n, e, matrix=mat, meta=meta)
+
+
+#: ``terrainnav.build_visibility``
+build_visibility = build

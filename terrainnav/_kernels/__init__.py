@@ -6,10 +6,14 @@ Shared by the visibility kernels (``los.py``, ``gate.py``):
 :func:`collect_edges`
     Turns one observer's visible-cell window into the undirected edges whose
     two end cells are both visible.
+:func:`observer_row`
+    The same plus the observer's incident edges, sorted and unique: one row
+    of the visibility matrix.
 """
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 
@@ -41,3 +45,44 @@ def collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id
                     out[n] = edge_id[k]
                     n += 1
     return n
+
+
+@njit(cache=True, nogil=True)
+def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, out):
+    """One visibility row into ``out`` (sorted, unique, incident edges of ``u0`` added).
+
+    On a grid graph numbered in raster order the collected ids are already
+    sorted and hold the incident edges (the 8 neighbours are always
+    visible), so the sort only runs for other graphs.
+    """
+    n = collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id, out)
+    ordered = True
+    for i in range(1, n):
+        if out[i] <= out[i - 1]:
+            ordered = False
+            break
+    for k in range(indptr[u0], indptr[u0 + 1]):
+        e = edge_id[k]
+        found = False
+        if ordered:
+            i = np.searchsorted(out[:n], e)
+            found = i < n and out[i] == e
+        else:
+            for i in range(n):
+                if out[i] == e:
+                    found = True
+                    break
+        if not found:
+            out[n] = e
+            n += 1
+            ordered = False
+    if ordered or n == 0:
+        return n
+    row = out[:n]
+    row.sort()
+    m = 1
+    for i in range(1, n):
+        if row[i] != row[m - 1]:
+            row[m] = row[i]
+            m += 1
+    return m

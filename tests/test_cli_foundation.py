@@ -289,3 +289,17 @@ def test_point_mode_flags():
     assert r.invoke(cmd, ["--start", "1,2", "--goal", "3,4"]).output.strip() == "1,2|3,4|rowcol"
     assert r.invoke(cmd, ["--start", "1,2", "--goal", "3,4", "--lonlat"]).output.strip() == "1,2|3,4|lonlat"
     assert r.invoke(cmd, ["--start", "1,2", "--goal", "3,4", "--crs-coords"]).output.strip() == "1,2|3,4|xy"
+
+
+@needs_vis
+def test_visibility_options_reach_build(cli_runner, dem, tmp_path):
+    from terrainnav.visibility import build
+
+    out = tmp_path / "los.npz"
+    r = run(cli_runner, "build-graph", dem, "-o", out, "--size", 6, "--visibility", "los", "--observer-height", 2,
+            "--max-range", 100, "--range-units", "m", "--no-progress")
+    assert r.exit_code == 0, r.stderr
+    m = load_map(out)
+    want = build(m.terrain, m.graph, model="los", observer_height=2.0, max_range=100.0, range_units="m")
+    assert m.visibility.meta["model"] == "los" and m.meta["range_units"] == "m"
+    assert (m.visibility.matrix() != want.matrix()).nnz == 0

@@ -49,13 +49,15 @@ def _height_range(text):
                    "[default: gate].")
 @click.option("--observer-height", type=float, default=0.0, show_default=True, metavar="M",
               help="Observer eye height above the ground, metres.")
-@click.option("--max-range", type=float, default=None, metavar="CELLS",
-              help="Visibility radius in cells (default: unlimited).")
+@click.option("--max-range", type=float, default=None, metavar="R",
+              help="Visibility radius, in cells unless --range-units m (default: unlimited).")
+@click.option("--range-units", type=click.Choice(["cells", "m"]), default="cells", show_default=True,
+              help="Units of --max-range: grid cells or metres (via the map's cell size).")
 @click.option("--progress/--no-progress", default=True, show_default=True,
               help="Progress bar on stderr while computing visibility.")
 @handle_errors
 def command(dem, output, size, connectivity, band, cost, resampling, height_range, vis_model,
-            observer_height, max_range, progress):
+            observer_height, max_range, range_units, progress):
     """Build the graph (and visibility) of DEM and write it to a map file.
 
     \b
@@ -77,7 +79,7 @@ def command(dem, output, size, connectivity, band, cost, resampling, height_rang
     if observer_height is not None and not (math.isfinite(observer_height) and observer_height >= 0):
         raise CLIError(f"--observer-height must be a finite number >= 0, got {observer_height}")
     if max_range is not None and not (math.isfinite(max_range) and max_range > 0):
-        raise CLIError(f"--max-range must be a finite number > 0 (cells), got {max_range}")
+        raise CLIError(f"--max-range must be a finite number > 0 ({range_units}), got {max_range}")
 
     terrain = load_dem(dem, band=band, size=size, resampling=resampling, height_range=hr)
     graph = grid_graph(terrain, int(connectivity), cost=cost)
@@ -87,8 +89,9 @@ def command(dem, output, size, connectivity, band, cost, resampling, height_rang
     if vis_model != "none":
         from ..visibility import build
 
+        kw = {} if range_units == "cells" else {"range_units": range_units}
         vis = build(terrain, graph, model=vis_model, observer_height=observer_height,
-                    max_range=max_range, progress=progress)
+                    max_range=max_range, progress=progress, **kw)
         if vis.is_lazy:
             est = vis.meta.get("estimated_bytes")
             need = f" (~{est / 2**30:.1f} GiB)" if est else ""
@@ -98,7 +101,8 @@ def command(dem, output, size, connectivity, band, cost, resampling, height_rang
             "size": size, "connectivity": int(connectivity), "cost": cost, "resampling": resampling,
             "visibility": None if vis is None else vis_model,
             "observer_height": observer_height if vis is not None else None,
-            "max_range": max_range if vis is not None else None}
+            "max_range": max_range if vis is not None else None,
+            "range_units": range_units if vis is not None else None}
     save_map(Map(terrain, graph, vis, meta), output)
     h, w = terrain.shape
     extra = "" if vis is None else f", visibility {vis_model}"

@@ -70,7 +70,7 @@ def map_summary(m, path=None, top=TOP_VANTAGE) -> dict:
                 if lonlat:
                     rec["lon"], rec["lat"] = float(lon[i]), float(lat[i])
             best.append(rec)
-        out["visibility"] = {**{k: v.meta.get(k) for k in ("model", "observer_height", "max_range")},
+        out["visibility"] = {**{k: v.meta.get(k) for k in ("model", "observer_height", "max_range", "range_units")},
                              "mean_visible_edges": float(counts.mean()),
                              "max_visible_edges": int(counts.max()),
                              "vantage_points": best}
@@ -112,7 +112,8 @@ def format_summary(s: dict) -> str:
     if vis is None:
         lines.append("visibility    none")
     else:
-        rng = "unlimited" if vis["max_range"] is None else f"{vis['max_range']:g} cells"
+        units = vis.get("range_units") or "cells"
+        rng = "unlimited" if vis["max_range"] is None else f"{vis['max_range']:g} {units}"
         lines.append(f"visibility    {vis['model'] or 'custom'} (observer {_g(vis['observer_height'])} m, "
                      f"range {rng}): mean {vis['mean_visible_edges']:.1f}, max {vis['max_visible_edges']} "
                      f"visible edges per node")

@@ -303,3 +303,12 @@ def test_visibility_options_reach_build(cli_runner, dem, tmp_path):
     want = build(m.terrain, m.graph, model="los", observer_height=2.0, max_range=100.0, range_units="m")
     assert m.visibility.meta["model"] == "los" and m.meta["range_units"] == "m"
     assert (m.visibility.matrix() != want.matrix()).nnz == 0
+
+
+def test_geographic_warning_is_one_line(cli_runner, tmp_path, make_geotiff):
+    z = np.add.outer(np.arange(20.0), np.arange(4.0))
+    p = make_geotiff(tmp_path, z, crs="EPSG:4326", transform=(1.0, 0, 10.0, 0, -1.0, 60.0))
+    r = run(cli_runner, "build-graph", p, "-o", tmp_path / "tall.npz", "--visibility", "none")
+    assert r.exit_code == 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: ") and "varies by" in lines[0]

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import click
 
 from .. import __version__
-from .options import CLIError, OneLineCommand, handle_errors, output_opt
+from .options import CLIError, OneLineCommand, handle_errors, one_line, output_opt
 
 
 def visibility_available() -> bool:
@@ -81,7 +82,11 @@ def command(dem, output, size, connectivity, band, cost, resampling, height_rang
     if max_range is not None and not (math.isfinite(max_range) and max_range > 0):
         raise CLIError(f"--max-range must be a finite number > 0 ({range_units}), got {max_range}")
 
-    terrain = load_dem(dem, band=band, size=size, resampling=resampling, height_range=hr)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        terrain = load_dem(dem, band=band, size=size, resampling=resampling, height_range=hr)
+    for w in caught:  # one line each on stderr, not Python's two-line warning format
+        click.echo(f"warning: {one_line(w.message)}", err=True)
     graph = grid_graph(terrain, int(connectivity), cost=cost)
     if graph.n_edges == 0:
         raise CLIError(f"{dem}: no two valid cells are neighbours, so the graph has no edge")

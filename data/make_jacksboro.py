@@ -35,7 +35,7 @@ NODATA = -32768  # the usual int16 DEM nodata; the source has no missing cell
 def source_arrays():
     """Elevation (int16, rows north -> south) and the transform of the source DEM."""
     import matplotlib.cbook as cbook
-    from affine import Affine
+    from rasterio.transform import Affine
 
     d = cbook.get_sample_data("jacksboro_fault_dem.npz")
     z = np.ascontiguousarray(d["elevation"], dtype=np.int16)

@@ -255,7 +255,7 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     Examples
     --------
     >>> import numpy as np, rasterio, tempfile, os
-    >>> from affine import Affine
+    >>> from rasterio.transform import Affine
     >>> f = os.path.join(tempfile.mkdtemp(), "tiny.tif")
     >>> z = np.arange(20, dtype="float32").reshape(4, 5)
     >>> z[0, 0] = -9999
@@ -270,6 +270,7 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     >>> t2.elevation, t2.cell_size
     (array([[ 4.,  5.],
            [13., 15.]]), (60.0, 60.0))
+    >>> import shutil; shutil.rmtree(os.path.dirname(f))
     """
     where = str(path)
     shape_out, square = _check_size(size, where)
@@ -316,7 +317,7 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     elev = np.ma.getdata(data).astype(np.float64)
     valid = ~np.ma.getmaskarray(data) & np.isfinite(elev)
     if nodata is not None and math.isfinite(nodata):
-        valid &= elev != float(np.asarray(nodata, dtype=dtype))
+        valid &= elev != _nodata_as_stored(nodata, dtype)
     elev[~valid] = np.nan
     h, w = elev.shape
     if h * w < 2:
@@ -385,6 +386,23 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     return Terrain(heights=np.ascontiguousarray(heights), valid=np.ascontiguousarray(valid),
                    elevation=np.ascontiguousarray(elev), cell_size=cell, transform=transform, crs=crs,
                    height_range=hr, source=f"{where} ({', '.join(steps)})", meta=meta)
+
+
+def _nodata_as_stored(nodata, dtype) -> float:
+    """The nodata tag as the band's type stores it (float32 rounding included);
+    NaN (matching no cell) when that type cannot hold it.
+
+    >>> _nodata_as_stored(-9999, "uint8"), _nodata_as_stored(0.1, "float32") == float(np.float32(0.1))
+    (nan, True)
+    """
+    dt = np.dtype(dtype)
+    v = float(nodata)
+    if np.issubdtype(dt, np.integer):
+        info = np.iinfo(dt)
+        return v if v.is_integer() and info.min <= v <= info.max else math.nan
+    if np.issubdtype(dt, np.floating):
+        return float(np.asarray(v).astype(dt))
+    return v
 
 
 def _one_line(err) -> str:

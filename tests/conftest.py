@@ -85,7 +85,7 @@ def write_raster(path, array, *, crs="EPSG:32617", transform=UTM_TRANSFORM, noda
                  driver="GTiff", dtype=None, **profile):
     """Write a 2-D array (one band) or a 3-D ``(bands, H, W)`` array with rasterio."""
     import rasterio
-    from affine import Affine
+    from rasterio.transform import Affine
 
     a = np.asarray(array)
     bands = a[None] if a.ndim == 2 else a

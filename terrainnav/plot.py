@@ -735,7 +735,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
 
 
 # -- saving --------------------------------------------------------------------
-def save_preview(path, fig_or_ax, *, dpi=200, min_width_px=_MIN_WIDTH_PX):
+def save_preview(path, fig_or_ax, *, dpi=_MIN_DPI, min_width_px=_MIN_WIDTH_PX):
     """Write a figure to ``path`` atomically, at >= 150 dpi and >= ``min_width_px`` wide.
 
     The format follows the file's suffix (``.png`` by default; ``.pdf`` and

@@ -271,3 +271,47 @@ def test_import_stays_light():
     code = ("import sys, terrainnav.plot, terrainnav.export; "
             "assert 'matplotlib' not in sys.modules and 'rasterio' not in sys.modules, 'heavy import'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- terrainnav preview MAP.npz ------------------------------------------------------
+def test_preview_command_writes_the_summary(scen, tmp_path):
+    import json
+
+    from click.testing import CliRunner
+    from PIL import Image
+
+    from terrainnav.cli.main import cli
+    from terrainnav.map import save_map
+
+    save_map(Map(scen.terrain, scen.graph, scen.visibility), tmp_path / "m.npz")
+    out = tmp_path / "vis.png"
+    res = CliRunner().invoke(cli, ["preview", str(tmp_path / "m.npz"), "-o", str(out), "--top", "3"])
+    assert res.exit_code == 0, res.output
+    assert "wrote" in res.output and "V1: node" in res.output and "lon " in res.output
+    with Image.open(out) as im:
+        assert im.size[0] >= 1000
+    res = CliRunner().invoke(cli, ["preview", str(tmp_path / "m.npz"), "-o", str(out), "--json"])
+    stats = json.loads(res.output)
+    want = plot.best_vantage_points(scen.visibility, 5, scen.graph)
+    assert [p["node"] for p in stats["places"]] == [v for v, _, _ in want]
+
+
+def test_preview_command_bad_input_exit_2_and_no_file(scen, tmp_path):
+    from click.testing import CliRunner
+
+    from terrainnav.cli.main import cli
+    from terrainnav.map import save_map
+
+    save_map(Map(scen.terrain, scen.graph, None), tmp_path / "novis.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a map")
+    cases = [
+        (["preview", str(tmp_path / "novis.npz"), "-o", str(tmp_path / "a.png")], "no visibility"),
+        (["preview", str(tmp_path / "junk.npz"), "-o", str(tmp_path / "a.png")], "junk.npz"),
+        (["preview", str(tmp_path / "nothere.npz"), "-o", str(tmp_path / "a.png")], "no such map file"),
+        (["preview", str(tmp_path / "novis.npz"), "-o", str(tmp_path / "sub" / "a.png")], "does not exist"),
+    ]
+    for args, match in cases:
+        res = CliRunner().invoke(cli, args)
+        assert res.exit_code == 2, res.output
+        assert match in res.output and len(res.output.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.npz", "novis.npz"]

@@ -69,3 +69,63 @@ def _add_places(m, stats):
         for p, a, b in zip(places, lon, lat):
             p["lon"], p["lat"] = float(a), float(b)
     stats["places"] = places
+
+
+# -- outputs of ``plan`` (--preview / --geojson / --gpx) --------------------------
+def check_plan_outputs(scenario, *, preview=None, geojson=None, gpx=None):
+    """Refuse, before any planning, output paths that cannot be written and exports the map cannot make."""
+    from .._io import check_output_path
+
+    for opt, path, suffixes in (("--preview", preview, (".png", ".pdf", ".svg")),
+                                ("--geojson", geojson, None), ("--gpx", gpx, None)):
+        if path is None:
+            continue
+        try:
+            p = check_output_path(path)
+        except OSError as err:
+            raise type(err)(f"{opt} {err}") from err
+        if suffixes and p.suffix.lower() not in suffixes:
+            raise ValueError(f"{opt} {path}: preview images are .png, .pdf or .svg")
+    if geojson is not None or gpx is not None:
+        t = scenario.terrain
+        if t is None or t.transform is None or not t.crs or scenario.graph.node_rc is None:
+            opt = "--geojson" if geojson is not None else "--gpx"
+            raise ValueError(f"{opt} needs a georeferenced map (a grid with an affine transform and a CRS); "
+                             f"this {'scenario has no terrain' if t is None else 'map has no ' + ('transform' if t.transform is None else 'CRS')}")
+    if preview is not None and scenario.graph.node_rc is None:
+        raise ValueError("--preview needs a grid map (nodes with row, col)")
+
+
+def write_plan_outputs(scenario, plan, mission, lam, *, preview=None, geojson=None, gpx=None, title=None):
+    """Write the preview image and route exports ``plan`` was asked for; returns the paths written.
+
+    The route exported is the mission's walked route when a mission was flown,
+    else the plan's intended route.
+    """
+    from .. import export, plot
+
+    written = []
+    route = mission.path if mission is not None else plan.path
+    vps = plot.route_vantage_points(scenario.graph, scenario.visibility, route, k=3,
+                                    candidates=(mission.vantage_points or None) if mission is not None else None)
+    if preview is not None:
+        plot.use_file_backend()
+        ax = plot.plot_mission(scenario, plan=plan, mission=mission, lam=lam, title=title)
+        try:
+            plot.save_preview(preview, ax)
+        finally:
+            plot.close(ax)
+        written.append(preview)
+    props = {"lambda": lam, "agent": mission.agent if mission is not None else f"lambda={lam:g}",
+             "route": "walked" if mission is not None else "intended",
+             "plan_cost": plan.cost, "obs_reward": plan.obs_reward}
+    if mission is not None:
+        props.update(replans=mission.replans, reached=mission.reached, status=mission.status)
+    kw = dict(start=scenario.start, goal=scenario.goal, vantage=vps, properties=props)
+    if geojson is not None:
+        export.write_geojson(geojson, scenario.terrain, scenario.graph, route, **kw)
+        written.append(geojson)
+    if gpx is not None:
+        export.write_gpx(gpx, scenario.terrain, scenario.graph, route, name=title or "terrainnav route", **kw)
+        written.append(gpx)
+    return written

@@ -69,6 +69,9 @@ def load_map(path) -> Map:
     p = Path(path)
     if not p.is_file():
         raise InvalidMapError(f"{p}: no such map file")
+    if not zipfile.is_zipfile(p):
+        raise InvalidMapError(f"{p}: not a readable map file (not an .npz archive, or truncated); "
+                              f"maps are made by 'terrainnav build-graph'")
     try:
         with np.load(p, allow_pickle=False) as z:
             files = set(z.files)

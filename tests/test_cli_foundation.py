@@ -187,7 +187,7 @@ def good_map(tmp_path, ramp_dem):
 
 
 @pytest.mark.parametrize("kind,msg", [
-    ("missing", "no such map file"), ("geotiff", "not a terrainnav map"), ("foreign-npz", "no 'meta'"),
+    ("missing", "no such map file"), ("geotiff", "not an .npz archive"), ("foreign-npz", "no 'meta'"),
     ("wrong-keys", "lacks"), ("wrong-shapes", "inconsistent"), ("pickle", "not a terrainnav map"),
 ])
 def test_info_bad_map(cli_runner, tmp_path, make_geotiff, good_map, kind, msg):

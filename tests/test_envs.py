@@ -328,3 +328,15 @@ def test_export_scenario_bad_input(tmp_path, args, match):
     r = CliRunner().invoke(cli, ["export-scenario", *args, "-o", str(out)])
     assert r.exit_code == 2 and match in r.output
     assert not out.exists()
+
+
+def test_plateau_map_stays_connected_whatever_is_blocked():
+    s = plateau()
+    assert np.isfinite(sp_cost(s.graph, s.start, s.goal, s.blocked_mask(range(s.n_obstacles))))
+
+
+def test_procedural_require_bypass():
+    for seed in range(3):
+        s = procedural("standard", 12, rng=np.random.default_rng(seed), require_bypass=True)
+        assert np.isfinite(sp_cost(s.graph, s.start, s.goal, s.blocked_mask(range(s.n_obstacles))))
+        assert s.meta["require_bypass"] is True

@@ -40,10 +40,14 @@ PLATEAU_HEIGHT = 1.0
 #: (inclusive) leaving 1-node-wide corridors on rows 0, 5, 11 and columns 0, 6, 11.
 PLATEAU_RECTS = ((1, 1, 4, 5), (1, 7, 4, 10), (6, 1, 10, 5), (6, 7, 10, 10))
 #: Entry edges of the fixed map: ``((plateau row, col), (ground row, col))``, 2-3 per plateau.
+#: The bottom-left and top-right plateaus each have an entry beside the start
+#: and the goal, so a route over the plateaus avoids every corridor: the map
+#: stays connected whatever is blocked (as the paper's RPP row, 34.00 +- 0.00
+#: over 128 seeds, implies for its map).
 PLATEAU_ENTRIES = (
     ((1, 3), (0, 3)), ((4, 2), (5, 2)), ((2, 5), (2, 6)),       # top-left plateau
-    ((3, 7), (3, 6)), ((4, 9), (5, 9)),                         # top-right
-    ((8, 1), (8, 0)), ((6, 3), (5, 3)), ((9, 5), (9, 6)),       # bottom-left
+    ((1, 10), (1, 11)), ((3, 7), (3, 6)), ((4, 9), (5, 9)),     # top-right, beside the goal
+    ((10, 1), (10, 0)), ((6, 3), (5, 3)), ((9, 5), (9, 6)),     # bottom-left, beside the start
     ((7, 7), (7, 6)), ((10, 8), (11, 8)), ((8, 10), (8, 11)),   # bottom-right
 )
 

@@ -47,7 +47,8 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 
 
 def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Generator,
-               end_edges: int = 1, p: float | None = None, max_draws: int = 10_000):
+               end_edges: int = 1, p: float | None = None, require_bypass: bool = False,
+               max_draws: int = 10_000):
     """Draw a plateau map of ``category`` on a ``size`` x ``size`` grid.
 
     Parameters
@@ -58,7 +59,13 @@ def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Gen
     rng : numpy.random.Generator
         The only source of randomness: the same generator state gives the same map.
     end_edges : int
-        Chokepoint edges taken at each end of every corridor (paper: 2-3).
+        Chokepoint edges taken at each end of every corridor.  The default 1
+        gives the paper's 18-24 chokepoints (docs/environments.md: with 2 or
+        3 per end a map has 30-50, never inside the categories' ranges).
+    require_bypass : bool
+        Also require a start-goal route that avoids every chokepoint (over
+        the plateaus), so no realisation disconnects the map.  Not in the
+        paper's text; off by default.
     p : float, optional
         Blockage probability; default the category's (0.5, lowblock 0.4).
     max_draws : int
@@ -94,13 +101,24 @@ def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Gen
                   "coverage": round(float(coverage), 4), "end_edges": int(end_edges), "p": p})
         g = scen.graph
         node = np.asarray(choke_cells, dtype=np.int64)
-        edges = g.edge_id[g.slots(node[:, 0] * size + node[:, 1], node[:, 2] * size + node[:, 3])]
-        return build_plateau_scenario(labels, entries, chokepoints=np.unique(edges), p=p,
-                                      name=scen.name, meta={k: scen.meta[k] for k in
-                                                            ("env", "category", "size", "draws",
-                                                             "coverage", "end_edges", "p")})
+        edges = np.unique(g.edge_id[g.slots(node[:, 0] * size + node[:, 1], node[:, 2] * size + node[:, 3])])
+        if require_bypass and not _connected_without(g, edges, scen.start, scen.goal):
+            continue
+        meta = {k: scen.meta[k] for k in ("env", "category", "size", "draws", "coverage", "end_edges", "p")}
+        meta["require_bypass"] = bool(require_bypass)
+        return build_plateau_scenario(labels, entries, chokepoints=edges, p=p, name=scen.name, meta=meta)
     raise BudgetExceeded(f"no {category} map of size {size} met its constraints in {max_draws} draws; "
                          f"raise max_draws")
+
+
+def _connected_without(graph, edges, start, goal):
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import breadth_first_order
+
+    keep = ~np.isin(graph.edge_id, edges)
+    src = np.repeat(np.arange(graph.n_nodes), np.diff(graph.indptr))[keep]
+    m = csr_array((np.ones(len(src), bool), (src, graph.indices[keep])), shape=(graph.n_nodes,) * 2)
+    return bool(np.isin(goal, breadth_first_order(m, start, return_predecessors=False)))
 
 
 def _draw(n, spec, end_edges, rng):

@@ -125,8 +125,10 @@ def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None,
         if np.isin(ends, [start, goal]).any():
             raise InvalidScenarioError(f"obstacle at {o['center_rc']} covers the start or the goal")
         obs.append(Obstacle(edges, float(p), {"kind": "oval", **o}))
-    src = str(dem if dem is not None and not isinstance(dem, Terrain) else
-              (terrain.source or DEFAULT_DEM))
+    if isinstance(dem, Terrain):
+        src = terrain.source or "Terrain"
+    else:
+        src = Path(DEFAULT_DEM if dem is None else dem).name
     meta = {"env": "terrain", "dem": src, "size": int(size), "p": float(p), "max_range": float(max_range),
             "cost": cost, "connectivity": int(connectivity), "utility_seed": int(utility_seed)}
     return Scenario(graph, vis, start, goal, tuple(obs), terrain, name or "terrain", meta)

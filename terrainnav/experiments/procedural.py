@@ -1,0 +1,181 @@
+"""Table II and Fig. 5: lambda = 0 against lambda = 3 on generated plateau maps (paper §V-B).
+
+Full run: every category but ``six`` has 45 maps (15 each of sizes 12, 14,
+16), ``six`` 15 maps of size 16; 200 realisations per map.  ``--quick``: one
+map per category (size 12; ``six`` 16), 4 realisations each.
+
+Outputs besides the table: ``maps.csv`` (per map: size, draws, chokepoints,
+both means and the improvement), ``improvement.png`` (Fig. 5: per category
+the better/equal/worse pie and the histogram of non-zero per-map
+improvements) and ``maps.png`` (one example map per category).
+"""
+
+from __future__ import annotations
+
+import csv
+
+from .._io import atomic_open
+from ..envs.procedural import CATEGORIES
+from . import common as C
+
+AGENTS = ("lambda=0", "lambda=3")
+ORDER = ("dense", "lowblock", "six", "standard")
+#: The paper's Table II: category -> ((mean, std) λ=0, (mean, std) λ=3, runs).
+PAPER = {
+    "dense": ((44.29, 16.40), (43.13, 15.62), 8653),
+    "lowblock": ((42.25, 17.25), (41.68, 17.94), 8718),
+    "six": ((42.39, 15.80), (43.91, 16.59), 2950),
+    "standard": ((43.99, 15.89), (42.58, 16.59), 8681),
+    "overall": ((43.39, 16.48), (42.61, 16.76), 29002),
+}
+
+
+def map_list(quick: bool, maps_per_size=None) -> list:
+    """``(category, size, index)`` of every map of the run."""
+    per = (1 if quick else 15) if maps_per_size is None else int(maps_per_size)
+    out = []
+    for cat in ORDER:
+        sizes = CATEGORIES[cat]["sizes"]
+        if quick:
+            sizes = sizes[:1]
+        for size in sizes:
+            out += [(cat, size, i) for i in range(per)]
+    return out
+
+
+def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, preset="paper",
+        trials=None, maps_per_size=None, **options) -> dict:
+    """Run Table II and Fig. 5 into ``out_dir``; returns the ``run.json`` dict."""
+    clock = C.Clock()
+    out = C.prepare_out_dir(out_dir)
+    trials = (4 if quick else 200) if trials is None else int(trials)
+    maps = map_list(quick, maps_per_size)
+    units, info = [], []
+    for mi, (cat, size, i) in enumerate(maps):
+        ci = ORDER.index(cat)
+        spec = ("procedural", {"category": cat, "size": int(size), "map_seed": C.unit_seed(seed, 10, ci, size, i)})
+        scen = C.build_scenario(*spec)
+        real = C.draw_realizations(scen, trials, seed, 11, ci, size, i)
+        info.append({"map": mi, "category": cat, "size": size, "index": i, "draws": scen.meta["draws"],
+                     "chokepoints": scen.n_obstacles, "coverage": scen.meta["coverage"]})
+        for ai, agent in enumerate(AGENTS):
+            units.append({"scenario": spec, "agents": [agent], "realizations": real,
+                          "seed": C.unit_seed(seed, 12, ci, size, i, ai), "trial0": 0, "preset": preset,
+                          "extra": {"p": scen.obstacles[0].p, "category": cat, "size": int(size), "map": mi}})
+    parts = C.run_units(C.simulate_unit, units, jobs=jobs, dask=dask, progress=progress, desc="procedural")
+    records = sorted((r for part in parts for r in part),
+                     key=lambda r: (r["map"], r["trial"], AGENTS.index(r["agent"])))
+    C.write_trials(out, records)
+    rows = []
+    by_cat = {(r["category"], r["agent"]): r for r in C.summarize(records, by=("category", "agent"))}
+    overall = {r["agent"]: r for r in C.summarize(records, by=("agent",))}
+    for cat in ORDER + ("overall",):
+        for ai, agent in enumerate(AGENTS):
+            s = overall[agent] if cat == "overall" else by_cat.get((cat, agent))
+            if s is None:
+                continue
+            pm, ps = PAPER[cat][ai]
+            rows.append({"category": cat, "agent": agent, "mean": s["mean"], "std": s["std"],
+                         "n_runs": s["n_runs"], "n_trials": s["n_trials"], "n_failed": s["n_failed"],
+                         "paper_mean": pm, "paper_std": ps, "paper_runs": PAPER[cat][2]})
+    cols = [("category", "Category", str.capitalize), ("agent", "Agent", lambda a: a.replace("lambda=", "λ = ")),
+            ("mean", "Mean μ", C.fmt), ("std", "Std Dev σ", C.fmt), ("n_runs", "Num. Runs", str),
+            ("paper_mean", "paper μ", C.fmt), ("paper_std", "paper σ", C.fmt), ("paper_runs", "paper runs", str)]
+    per_map = _per_map(records, info)
+    _write_maps_csv(out, per_map)
+    counts = {cat: _verdicts([m for m in per_map if m["category"] == cat]) for cat in ORDER}
+    note = "; ".join(f"{cat}: {c['better']} better / {c['equal']} equal / {c['worse']} worse"
+                     for cat, c in counts.items())
+    C.write_table(out, rows, cols, title=f"Table II — procedural maps, {len(maps)} maps x {trials} "
+                                         f"realisations (preset {preset})",
+                  notes=["Means and stds over the connected runs (Num. Runs).",
+                         f"Maps where λ = 3 beats λ = 0 (mean cost): {note}."])
+    _figures(out, per_map, [C.build_scenario("procedural", {"category": c, "size": s,
+                                                             "map_seed": C.unit_seed(seed, 10, ORDER.index(c), s, i)})
+                            for c, s, i in _first_maps(maps)])
+    return C.write_run_json(out, "procedural", seed=seed, quick=quick, clock=clock,
+                            options={"trials": trials, "maps": len(maps), "preset": preset, "jobs": jobs,
+                                     "dask": dask, **options},
+                            extra={"draws": {m["map"]: m["draws"] for m in info}})
+
+
+def _first_maps(maps):
+    seen, out = set(), []
+    for c, s, i in maps:
+        if c not in seen:
+            seen.add(c)
+            out.append((c, s, i))
+    return out
+
+
+def _per_map(records, info):
+    summ = {(r["map"], r["agent"]): r for r in C.summarize(records, by=("map", "agent"))}
+    out = []
+    for m in info:
+        a, b = summ[(m["map"], "lambda=0")], summ[(m["map"], "lambda=3")]
+        imp = (a["mean"] - b["mean"]) / a["mean"] * 100.0 if a["n_runs"] else float("nan")
+        out.append({**m, "n_runs": a["n_runs"], "mean_lambda0": a["mean"], "mean_lambda3": b["mean"],
+                    "improvement_pct": imp})
+    return out
+
+
+def _verdicts(maps, tol=1e-9):
+    c = {"better": 0, "equal": 0, "worse": 0}
+    for m in maps:
+        d = m["mean_lambda0"] - m["mean_lambda3"]
+        if d != d:          # no connected run
+            continue
+        c["better" if d > tol else "worse" if d < -tol else "equal"] += 1
+    return c
+
+
+def _write_maps_csv(out, per_map):
+    cols = list(per_map[0]) if per_map else []
+    with atomic_open(out / "maps.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        for m in per_map:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in m.items()})
+
+
+def _figures(out, per_map, examples):
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from ..plot import save_preview
+    from .plateau import draw_plateau_map
+
+    cats = [c for c in ORDER if any(m["category"] == c for m in per_map)]
+    fig, axes = plt.subplots(2, len(cats), figsize=(3.2 * len(cats), 6.2), squeeze=False)
+    colours = {"better": "#009E73", "equal": "#bdbdbd", "worse": "#D55E00"}
+    for j, cat in enumerate(cats):
+        ms = [m for m in per_map if m["category"] == cat]
+        v = _verdicts(ms)
+        keys = [k for k in ("better", "equal", "worse") if v[k]]
+        axp = axes[0, j]
+        axp.pie([v[k] for k in keys], labels=[f"{k}\n{v[k]}" for k in keys],
+                colors=[colours[k] for k in keys], autopct="%1.0f%%", textprops={"fontsize": 8},
+                wedgeprops={"edgecolor": "white"})
+        axp.set_title(cat.capitalize())
+        axh = axes[1, j]
+        imps = [m["improvement_pct"] for m in ms if abs(m["mean_lambda0"] - m["mean_lambda3"]) > 1e-9]
+        if imps:
+            axh.hist(imps, bins=min(15, max(3, len(imps))), color="#0072B2", edgecolor="white")
+        axh.axvline(0, color="k", lw=0.8)
+        axh.set_xlabel("improvement of λ = 3 over λ = 0 (%)", fontsize=8)
+        axh.set_ylabel("maps", fontsize=8)
+        axh.tick_params(labelsize=7)
+    fig.suptitle("Per-map improvement of λ = 3 over λ = 0 (top: share of maps; bottom: non-zero improvements)",
+                 fontsize=10)
+    fig.tight_layout()
+    save_preview(out / "improvement.png", fig, dpi=150, min_width_px=900)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, len(examples), figsize=(4.2 * len(examples), 4.6), squeeze=False)
+    for ax, s in zip(axes[0], examples):
+        draw_plateau_map(s, ax, legend=False)
+        ax.set_title(f"{s.meta['category']} {s.meta['size']}x{s.meta['size']}: {s.n_obstacles} chokepoints, "
+                     f"{s.meta['coverage'] * 100:.0f}% plateau", fontsize=8)
+    fig.tight_layout()
+    save_preview(out / "maps.png", fig, dpi=150, min_width_px=900)
+    plt.close(fig)

@@ -1,0 +1,116 @@
+"""Table III and Fig. 4: SP against lambda = 1 and lambda = 3 on natural terrain (paper §V-C).
+
+Full run: the default DEM (``data/jacksboro.tif``) at 64 x 64, three automatic
+oval obstacles, p in {0, 0.2, 0.4, 0.6, 0.8}, 100 realisations per p.
+``--quick``: the same DEM at 20 x 20 with small ovals and a 10-cell
+visibility range, 2 realisations per p.
+
+Fig. 4 (``routes.png``): the realisation with every obstacle present; for SP
+and lambda = 3, the first intended route (dashed) and the walked route (solid).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import common as C
+
+AGENTS = ("sp", "lambda=1", "lambda=3")
+PS = (0.0, 0.2, 0.4, 0.6, 0.8)
+#: The paper's Table III, per p: (mean, std) of SP, λ=1, λ=3 (Charleston, WV DEM).
+PAPER = {
+    0.0: ((147.62, 0.00), (150.49, 1.16), (150.80, 1.05)),
+    0.2: ((153.37, 0.00), (151.31, 1.20), (151.61, 1.05)),
+    0.4: ((157.41, 0.00), (152.07, 1.34), (152.40, 1.00)),
+    0.6: ((159.40, 0.00), (152.76, 1.56), (153.19, 0.89)),
+    0.8: ((159.01, 0.00), (153.38, 1.87), (153.97, 0.73)),
+}
+FULL = {"size": 64, "max_range": 30.0}
+QUICK = {"size": 20, "max_range": 10.0}
+
+
+def key(agent: str) -> str:
+    return agent.replace("=", "")
+
+
+def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, preset="paper",
+        trials=None, ps=PS, dem=None, size=None, chunk=25, **options) -> dict:
+    """Run Table III and Fig. 4 into ``out_dir``; returns the ``run.json`` dict."""
+    clock = C.Clock()
+    out = C.prepare_out_dir(out_dir)
+    trials = (2 if quick else 100) if trials is None else int(trials)
+    env = dict(QUICK if quick else FULL)
+    if size is not None:
+        env["size"] = int(size)
+    if dem is not None:
+        env["dem"] = str(dem)
+    units = []
+    for pi, p in enumerate(ps):
+        spec = ("terrain", {**env, "p": float(p)})
+        real = C.draw_realizations(C.build_scenario(*spec), trials, seed, 0, pi)
+        for ai, agent in enumerate(AGENTS):
+            for k in range(0, trials, chunk):
+                units.append({"scenario": spec, "agents": [agent], "realizations": real[k:k + chunk],
+                              "seed": C.unit_seed(seed, 1, pi, ai, k), "trial0": k, "preset": preset,
+                              "extra": {"p": float(p), "map": "terrain"}})
+    parts = C.run_units(C.simulate_unit, units, jobs=jobs, dask=dask, progress=progress, desc="terrain")
+    records = sorted((r for part in parts for r in part),
+                     key=lambda r: (r["p"], r["trial"], AGENTS.index(r["agent"])))
+    C.write_trials(out, records)
+    summ = {(r["p"], r["agent"]): r for r in C.summarize(records, by=("p", "agent"))}
+    rows = []
+    for p in ps:
+        row = {"p": float(p)}
+        for ai, agent in enumerate(AGENTS):
+            s = summ[(float(p), agent)]
+            row[f"{key(agent)}_mean"], row[f"{key(agent)}_std"] = s["mean"], s["std"]
+            if float(p) in PAPER:
+                row[f"paper_{key(agent)}_mean"], row[f"paper_{key(agent)}_std"] = PAPER[float(p)][ai]
+        row["n_runs"] = summ[(float(p), "sp")]["n_runs"]
+        row["n_trials"] = summ[(float(p), "sp")]["n_trials"]
+        row["n_failed"] = sum(summ[(float(p), a)]["n_failed"] for a in AGENTS)
+        rows.append(row)
+    cols = [("p", "p", lambda x: f"{x:g}")]
+    for agent in AGENTS:
+        label = "SP" if agent == "sp" else agent.replace("lambda=", "λ = ")
+        cols += [(f"{key(agent)}_mean", f"{label} μ", C.fmt), (f"{key(agent)}_std", f"{label} σ", C.fmt)]
+    cols += [("n_runs", "Num. Runs", str)]
+    cols += [(f"paper_{key(a)}_mean", f"paper {('SP' if a == 'sp' else a.replace('lambda=', 'λ='))} μ", C.fmt)
+             for a in AGENTS]
+    scen = C.build_scenario("terrain", {**env, "p": float(max(ps) if len(ps) else 0.5)})
+    ov = "; ".join(f"{o.meta.get('role')} at {tuple(o.meta['center_rc'])} radii {tuple(o.meta['radii'])}"
+                   for o in scen.obstacles)
+    C.write_table(out, rows, cols,
+                  title=f"Table III — natural terrain ({scen.meta['dem']}, {env['size']}x{env['size']}), "
+                        f"{trials} realisations per p (preset {preset})",
+                  notes=[f"Obstacles: {ov}.",
+                         "Means and stds over the connected runs (Num. Runs, the same for every agent)."])
+    fig_info = routes_figure(scen, out / "routes.png", seed=seed, preset=preset)
+    return C.write_run_json(out, "terrain", seed=seed, quick=quick, clock=clock,
+                            options={"trials": trials, "ps": list(ps), "preset": preset, "jobs": jobs,
+                                     "dask": dask, **env, **options},
+                            extra={"obstacles": [o.meta for o in scen.obstacles], "figure": fig_info})
+
+
+def routes_figure(scenario, path, *, seed=0, preset="paper", agents=("sp", "lambda=3")) -> dict:
+    """Fig. 4: every obstacle present; each agent's first intended route dashed, walked solid."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from ..mission import run_mission
+    from ..plot import plot_mission, save_preview
+
+    blocked = tuple(range(scenario.n_obstacles))
+    fig, axes = plt.subplots(1, len(agents), figsize=(9 * len(agents), 7.5), squeeze=False)
+    info = {"blocked": list(blocked)}
+    for ax, spec in zip(axes[0], agents):
+        agent = C.agent_objects([spec], scenario, preset)[0]
+        m = run_mission(scenario, blocked, agent, np.random.default_rng(C.unit_seed(seed, 99)))
+        plot_mission(scenario, mission=m, blocked=blocked, ax=ax, vantage=0,
+                     title=f"{'SP' if spec == 'sp' else spec.replace('lambda=', 'λ = ')}: cost {m.cost:.2f}")
+        info[spec] = {"cost": float(m.cost), "replans": int(m.replans), "reached": bool(m.reached)}
+    fig.tight_layout()
+    save_preview(path, fig, dpi=150, min_width_px=1200)
+    plt.close(fig)
+    return info

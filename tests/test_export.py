@@ -254,3 +254,101 @@ def test_example_plan_jacksboro(tmp_path):
     assert all(left < p.longitude < right and bottom < p.latitude < top for p in pts)
     doc = json.loads((out / "jacksboro_route.geojson").read_text())
     assert len(doc["features"][0]["geometry"]["coordinates"]) == len(ms.path)
+
+
+# -- terrainnav plan ... --preview/--geojson/--gpx, --lonlat/--xy ----------------------
+def small_map(path, transform=UTM, crs="EPSG:32617", hole=False):
+    from terrainnav.map import Map, save_map
+    from terrainnav.visibility import build
+
+    r, c = np.mgrid[0:10, 0:12]
+    z = 300 + 40 * np.exp(-((r - 4) ** 2 + (c - 6) ** 2) / 6.0) + 2.0 * c
+    if hole:
+        z[5, 0] = np.nan
+    t = Terrain.from_array(z, height_range=(0, 10), cell_size=(30.0, 30.0), transform=transform, crs=crs)
+    g = grid_graph(t, 4)
+    save_map(Map(t, g, build(t, g, model="gate", max_range=6)), path)
+    return t, g
+
+
+def run_plan(*args):
+    from click.testing import CliRunner
+
+    from terrainnav.cli.main import cli
+
+    return CliRunner().invoke(cli, ["plan", *map(str, args)])
+
+
+def test_plan_writes_preview_geojson_and_gpx_of_the_walked_route(tmp_path):
+    t, g = small_map(tmp_path / "m.npz")
+    out = {k: tmp_path / f"r.{k}" for k in ("png", "geojson", "gpx")}
+    res = run_plan(tmp_path / "m.npz", "--start", "0,11", "--goal", "9,0", "--auto-obstacles", "1", "--p", "1",
+                   "--truth-seed", "0", "--preview", out["png"], "--geojson", out["geojson"], "--gpx", out["gpx"],
+                   "--json")
+    assert res.exit_code == 0, res.output
+    rep = json.loads(res.output)
+    assert rep["outputs"] == [str(out[k]) for k in ("png", "geojson", "gpx")]
+    walked = [(d["row"], d["col"]) for d in rep["mission"]["path"]]
+    with open(out["gpx"]) as fh:
+        pts = gpxpy.parse(fh).tracks[0].segments[0].points
+    lon, lat = centres_lonlat(t, *np.array(walked).T)
+    assert len(pts) == len(walked)
+    np.testing.assert_allclose([p.longitude for p in pts], lon, atol=2e-7)
+    np.testing.assert_allclose([p.latitude for p in pts], lat, atol=2e-7)
+    doc = json.loads(out["geojson"].read_text())
+    props = doc["features"][0]["properties"]
+    assert props["route"] == "walked" and props["lambda"] == 3.0
+    assert props["cost"] == pytest.approx(rep["mission"]["cost"])
+    from PIL import Image
+
+    with Image.open(out["png"]) as im:
+        assert im.size[0] >= 1000
+
+
+def test_plan_points_as_lonlat_and_xy_name_the_same_cells(tmp_path):
+    t, g = small_map(tmp_path / "m.npz")
+    (lon0,), (lat0,) = centres_lonlat(t, [0], [11])
+    (lon1,), (lat1,) = centres_lonlat(t, [9], [0])
+    x0, y0 = t.xy(0, 11)
+    x1, y1 = t.xy(9, 0)
+    base = json.loads(run_plan(tmp_path / "m.npz", "--start", "0,11", "--goal", "9,0", "--json").output)
+    ll = run_plan(tmp_path / "m.npz", "--lonlat", "--start", f"{lon0:.9f},{lat0:.9f}",
+                  "--goal", f"{lon1:.9f},{lat1:.9f}", "--json")
+    xy = run_plan(tmp_path / "m.npz", "--xy", "--start", f"{x0},{y0}", "--goal", f"{x1},{y1}", "--json")
+    for res in (ll, xy):
+        assert res.exit_code == 0, res.output
+        rep = json.loads(res.output)
+        assert (rep["start"], rep["goal"]) == (base["start"], base["goal"])
+
+
+def test_plan_bad_points_and_outputs_exit_2_and_write_nothing(tmp_path):
+    small_map(tmp_path / "m.npz", hole=True)
+    small_map(tmp_path / "plain.npz", transform=None, crs=None)
+    before = sorted(os.listdir(tmp_path))
+    outs = ["--preview", tmp_path / "p.png", "--geojson", tmp_path / "r.geojson", "--gpx", tmp_path / "r.gpx"]
+    cases = [
+        (["--lonlat", "--start", "10.0,45.0", "--goal", "9,0"], "--start '10.0,45.0' is off the map: it covers lon"),
+        (["--xy", "--start", "0,0", "--goal", "9,0"], "is off the map: it covers x 500000..500360, y 3.9997e+06"),
+        (["--start", "0,12", "--goal", "9,0"], "--start '0,12' (row 0, col 12) is off the map: rows are 0..9, cols 0..11"),
+        (["--start", "0,11", "--goal", "5,0"], "--goal '5,0' (row 5, col 0) is a cell without data"),
+        (["--start", "0,11", "--goal", "banana"], "--goal 'banana' is not a point"),
+    ]
+    for args, match in cases:
+        res = run_plan(tmp_path / "m.npz", *args, *outs)
+        assert res.exit_code == 2, res.output
+        assert match in res.output, res.output
+        assert len(res.output.strip().splitlines()) == 1
+    ok = ["--start", "0,11", "--goal", "9,1"]
+    out_cases = [
+        ([tmp_path / "m.npz", *ok, "--gpx", tmp_path / "nope" / "r.gpx", "--preview", tmp_path / "p.png"],
+         "--gpx " + str(tmp_path / "nope" / "r.gpx") + ": output folder"),
+        ([tmp_path / "m.npz", *ok, "--preview", tmp_path / "p.jpg"], "preview images are .png, .pdf or .svg"),
+        ([tmp_path / "m.npz", *ok, "--geojson", tmp_path], "is a directory"),
+        ([tmp_path / "plain.npz", *ok, "--preview", tmp_path / "p.png", "--gpx", tmp_path / "r.gpx"],
+         "--gpx needs a georeferenced map"),
+    ]
+    for args, match in out_cases:
+        res = run_plan(*args)
+        assert res.exit_code == 2, res.output
+        assert match in res.output, res.output
+    assert sorted(os.listdir(tmp_path)) == before

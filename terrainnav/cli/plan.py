@@ -149,11 +149,17 @@ def format_report(rep) -> str:
 @click.option("--preset", type=click.Choice(["paper", "code"]), default="paper", show_default=True,
               help="Sampling/utility choices of the paper or of its authors' code.")
 @click.option("--max-paths", type=int, default=100_000, show_default=True, help="Tree-size limit.")
+@click.option("--preview", type=click.Path(dir_okay=False), metavar="PNG",
+              help="Write a mission preview image (.png, .pdf or .svg; see docs/previews.md).")
+@click.option("--geojson", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Write the route (walked if flown, else intended) as GeoJSON, WGS 84 lon/lat.")
+@click.option("--gpx", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Write the route as a GPX 1.1 track with start, goal and vantage waypoints.")
 @seed_opt
 @json_opt
 @handle_errors
 def command(source, start, goal, point_mode, lam, obstacles, auto, radii, p, truth_seed, n, r, m, preset,
-            max_paths, seed, as_json):
+            max_paths, seed, as_json, preview=None, geojson=None, gpx=None):
     """Plan a route that trades walking for views; optionally fly it on drawn blockages."""
     the_map, scenario = load_source(source)
     if scenario is None:
@@ -173,6 +179,20 @@ def command(source, start, goal, point_mode, lam, obstacles, auto, radii, p, tru
             s = resolve_point(scenario.terrain, scenario.graph, start, mode, name="--start") if start else scenario.start
             g = resolve_point(scenario.terrain, scenario.graph, goal, mode, name="--goal") if goal else scenario.goal
             scenario = replace(scenario, start=s, goal=g)
+    outputs = dict(preview=preview, geojson=geojson, gpx=gpx)
+    if any(outputs.values()):  # refuse unwritable paths before planning (terrainnav.cli.preview)
+        from .preview import check_plan_outputs
+
+        check_plan_outputs(scenario, **outputs)
     rep, _plan, _mission = plan_report(scenario, lam, seed=seed, truth_seed=truth_seed,
                                        agent_kw=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths))
+    written = []
+    if any(outputs.values()):
+        from .preview import write_plan_outputs
+
+        written = write_plan_outputs(scenario, _plan, _mission, lam, **outputs)
+        rep["outputs"] = [str(w) for w in written]
     click.echo(json.dumps(rep, indent=1) if as_json else format_report(rep))
+    if not as_json:
+        for w in written:
+            click.echo(f"wrote {w}")

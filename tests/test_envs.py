@@ -14,9 +14,9 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
 from terrainnav.cli.main import cli
-from terrainnav.envs import CATEGORIES, natural_terrain, plateau, procedural
-from terrainnav.envs.plateau import ENTRY_COST, build_plateau_scenario, utility_chokepoints
-from terrainnav.envs.procedural import corridors
+from terrainnav.envs import CATEGORIES, natural_terrain
+from terrainnav.envs.plateau import ENTRY_COST, build_plateau_scenario, plateau, utility_chokepoints
+from terrainnav.envs.procedural import corridors, procedural
 from terrainnav.envs.terrain import oval_edges, shortest_path
 from terrainnav.errors import BudgetExceeded, InvalidScenarioError
 from terrainnav.scenario import Scenario

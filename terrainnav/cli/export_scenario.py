@@ -48,10 +48,10 @@ def command(env, output, p, chokepoints, category, size, seed, dem, max_range, o
     from .. import envs
 
     if env == "plateau":
-        scen = envs.plateau(0.5 if p is None else p, chokepoints, utility_seed=seed)
+        scen = envs.plateau_map(0.5 if p is None else p, chokepoints, utility_seed=seed)
     elif env == "procedural":
         size = size or (16 if category == "six" else 12)
-        scen = envs.procedural(category, size, rng=np.random.default_rng(seed), p=p)
+        scen = envs.procedural_map(category, size, rng=np.random.default_rng(seed), p=p)
     else:
         scen = envs.natural_terrain(dem, size=size or 64, p=0.5 if p is None else p, max_range=max_range,
                                     obstacles=obstacles or None, utility_seed=seed)

@@ -372,10 +372,10 @@ def build_scenario(kind: str, kwargs: dict):
 
         kw = dict(kwargs)
         if kind == "plateau":
-            s = envs.plateau(**kw)
+            s = envs.plateau_map(**kw)
         elif kind == "procedural":
             map_seed = kw.pop("map_seed")
-            s = envs.procedural(kw.pop("category"), kw.pop("size"), rng=np.random.default_rng(map_seed), **kw)
+            s = envs.procedural_map(kw.pop("category"), kw.pop("size"), rng=np.random.default_rng(map_seed), **kw)
         elif kind == "terrain":
             s = envs.natural_terrain(**kw)
         else:

@@ -452,12 +452,18 @@ class RPPAgent(Agent):
         nodes, via = nodes[via < dist_v[m.goal]], via[via < dist_v[m.goal]]
         unknown = self._status < 0
         ent = np.full(len(nodes), np.nan)
-        groups = {}
-        for i, u in enumerate(nodes):
-            cls = np.flatnonzero(m.node_classes[u] & unknown)
-            groups.setdefault(cls.tobytes(), (cls, []))[1].append(i)
+        # Candidates that see the same unobserved classes share their outcome
+        # partition: one entropy per distinct class set.
+        seen = m.node_classes[nodes] & unknown[None, :]
+        if len(nodes):
+            sets, group = np.unique(np.packbits(seen, axis=1), axis=0, return_inverse=True)
+            group = group.ravel()
+        else:
+            sets, group = np.empty((0, 0), np.uint8), np.empty(0, np.int64)
         h_y = entropy_bits(q)
-        for cls, idx in groups.values():
+        for gi in range(len(sets)):
+            idx = np.flatnonzero(group == gi)
+            cls = np.flatnonzero(seen[idx[0]])
             if len(cls) == 0:
                 continue
             key = m.outcome_keys(Y, cls)

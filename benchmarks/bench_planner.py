@@ -1,0 +1,182 @@
+"""Benchmark: full lambda = 3 missions (n = 4, r = 4, m = 1), terrainnav vs plain NetworkX.
+
+In one process:
+
+1. **Tree check.**  For trees sampled by terrainnav, the NetworkX yardstick
+   re-solves every record's graph (the same centres, the obstacles rebuilt
+   with NetworkX BFS) and the costs must agree (paths may differ on exact ties).
+2. **Missions.**  The same realisations flown by terrainnav's RewardAgent and
+   ShortestPathAgent: mean planning ms per mission (``Mission.plan_ms``:
+   every sampling and replan); the yardstick flies a subset of them (it is
+   slow) and the ratio is taken on that subset, mission by mission.
+3. **A*.**  Tree sampling with the exact-distance A* heuristic vs plain
+   Dijkstra: heap pops and time.
+4. **256 x 256.**  Seconds per lambda = 3 mission on a 256 x 256 natural
+   terrain with lazy (on-demand) gate visibility.
+
+Scenarios: the plateau map (``terrainnav.envs.plateau``, 12 x 12, 18
+chokepoints, p = 0.5) and the 64 x 64 Jacksboro natural terrain
+(``terrainnav.envs.terrain``, gate visibility, 3 ovals, p = 0.5).
+
+    python benchmarks/bench_planner.py [--trials 100] [--nx-trials 20 2] [--skip-256]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import nx_planner as plain  # noqa: E402
+
+from terrainnav.mission import run_mission  # noqa: E402
+from terrainnav.planning.agents import RewardAgent, ShortestPathAgent  # noqa: E402
+from terrainnav.planning.sampling import short_diverse_paths  # noqa: E402
+
+PAPER_OURS_MS, PAPER_SP_MS = 94.2, 2.5
+
+
+def check_trees(s, G, U, k=1, seed=0):
+    """Re-solve every record of ``k`` terrainnav trees with NetworkX.
+
+    Returns (records, records with a path, identical paths, max |cost difference|).
+    """
+    import networkx as nx
+
+    rng = np.random.default_rng(seed)
+    n_rec = same = n_conn = 0
+    worst = 0.0
+    for _ in range(k):
+        t = short_diverse_paths(s.graph, s.start, s.goal, n=4, r=4, m=1, rng=rng)
+        own = {}
+        for rec in t.records:
+            if rec.index == 0:
+                arcs = []
+            else:
+                arcs = own[rec.parent] + plain.obstacle_arcs(G, U, rec.centre, 1)
+                # obstacle edge sets agree with terrainnav's
+                eids = sorted({G[a][b]["eid"] for a, b in plain.obstacle_arcs(G, U, rec.centre, 1)})
+                assert eids == sorted(rec.removed.tolist()), "obstacle edges differ"
+            own[rec.index] = arcs
+            H = G.copy()
+            H.remove_edges_from(arcs)
+            try:
+                c = nx.shortest_path_length(H, s.start, s.goal, weight="cost")
+            except nx.NetworkXNoPath:
+                c = float("inf")
+            assert (rec.path is None) == (c == float("inf")), "connectivity differs"
+            if rec.path is not None:
+                worst = max(worst, abs(c - rec.cost))
+                n_conn += 1
+                p = nx.shortest_path(H, s.start, s.goal, weight="cost")
+                same += p == rec.path.tolist()
+            n_rec += 1
+    return n_rec, n_conn, same, worst
+
+
+def missions(s, reals, agent, seed):
+    out = []
+    for i, b in enumerate(reals):
+        out.append(run_mission(s, b, agent, np.random.default_rng([seed, i])))
+    return out
+
+
+def bench_scenario(label, s, trials, nx_trials, seed=7):
+    print(f"\n== {label}: {s.graph}, {s.n_obstacles} obstacles, {s.visibility}")
+    rng = np.random.default_rng(seed)
+    reals = [s.draw_realization(rng) for _ in range(trials)]
+    G = plain.to_digraph(s.graph)
+    U = plain.undirected(G)
+    t0 = time.perf_counter()
+    n_rec, n_conn, same, worst = check_trees(s, G, U)
+    print(f"tree check: {n_rec} records of one tree re-solved with networkx for the same centres: same "
+          f"obstacle edges and connectivity, same costs (max |d| = {worst:.1e}), identical paths "
+          f"{same}/{n_conn} ({time.perf_counter() - t0:.1f} s)")
+    # warm-up (numba cache load), not timed
+    run_mission(s, reals[0], RewardAgent(3.0), np.random.default_rng(0))
+    ours = missions(s, reals, RewardAgent(3.0), seed)
+    sp = missions(s, reals, ShortestPathAgent(), seed)
+    ms = np.array([m.plan_ms for m in ours])
+    sp_ms = np.array([m.plan_ms for m in sp])
+    print(f"terrainnav lambda=3: {ms.mean():.2f} ms planning per mission (median {np.median(ms):.2f}, "
+          f"{trials} realisations, {np.mean([m.replans for m in ours]):.2f} replans); "
+          f"SP agent {sp_ms.mean():.3f} ms  [paper: {PAPER_OURS_MS} / {PAPER_SP_MS} ms on 12x12]")
+    vis_sets = [set(s.visibility.row(v).tolist()) for v in range(s.graph.n_nodes)]
+    nx_ms, agree = [], 0
+    t0 = time.perf_counter()
+    for i in range(nx_trials):
+        cost, walked, pms = plain.nx_mission(s, G, U, vis_sets, reals[i], 3.0, 4, 4, 1,
+                                             np.random.default_rng([seed, i]))
+        nx_ms.append(pms)
+        agree += walked == ours[i].path.tolist()
+    nx_ms = np.array(nx_ms)
+    sub = ms[:nx_trials]
+    print(f"networkx yardstick: {nx_ms.mean():.1f} ms per mission on the first {nx_trials} realisations "
+          f"(terrainnav on the same: {sub.mean():.2f} ms) -> ratio {nx_ms.mean() / sub.mean():.0f}x "
+          f"(per-mission median ratio {np.median(nx_ms / sub):.0f}x); identical walks {agree}/{nx_trials} "
+          f"({time.perf_counter() - t0:.0f} s)")
+    # A* vs Dijkstra in the sampler
+    for h in (True, False):
+        r2 = np.random.default_rng(1)
+        t0 = time.perf_counter()
+        pops = 0
+        for _ in range(5):
+            pops += short_diverse_paths(s.graph, s.start, s.goal, rng=r2, heuristic=h).pops
+        dt = (time.perf_counter() - t0) / 5 * 1e3
+        print(f"tree sampling with {'A* (exact distances to goal)' if h else 'plain Dijkstra'}: "
+              f"{dt:.2f} ms per tree, {pops // 5} heap pops")
+
+
+def bench_256(seed=3):
+    from terrainnav.cli.scenario import path_ovals
+    from terrainnav.envs.terrain import DEFAULT_DEM, _terrain
+    from terrainnav.graph import grid_graph
+    from terrainnav.scenario import Scenario
+    from terrainnav.visibility import build
+
+    t0 = time.perf_counter()
+    terrain = _terrain(DEFAULT_DEM, 256, (0, 10))
+    g = grid_graph(terrain, 4)
+    vis = build(terrain, g, model="gate", max_range=30, lazy=True)
+    h, w = terrain.shape
+    d2 = lambda r, c: (g.node_rc[:, 0] - r) ** 2 + (g.node_rc[:, 1] - c) ** 2  # noqa: E731
+    start, goal = int(np.argmin(d2(0, w - 1))), int(np.argmin(d2(h - 1, 0)))
+    s = Scenario(g, vis, start, goal, tuple(path_ovals(g, start, goal, 3, 0.5)), terrain, "terrain-256")
+    print(f"\n== 256x256 natural terrain: {g}, lazy gate visibility (range 30), 3 ovals "
+          f"(setup {time.perf_counter() - t0:.1f} s)")
+    rng = np.random.default_rng(seed)
+    for i in range(2):
+        b = s.draw_realization(rng)
+        t0 = time.perf_counter()
+        m = run_mission(s, b, RewardAgent(3.0), np.random.default_rng(i))
+        wall = time.perf_counter() - t0
+        print(f"lambda=3 mission {i}: {m.plan_ms / 1e3:.2f} s planning, {wall:.2f} s wall "
+              f"(incl. on-demand visibility rows), {m.replans} replans, {m.steps} steps, reached={m.reached}")
+        msp = run_mission(s, b, ShortestPathAgent(), np.random.default_rng(i))
+        print(f"   SP agent: {msp.plan_ms / 1e3:.3f} s planning; cost {msp.cost:.1f} vs lambda=3 {m.cost:.1f}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--nx-trials", type=int, nargs=2, default=(20, 2), metavar=("PLATEAU", "TERRAIN"))
+    ap.add_argument("--skip-256", action="store_true")
+    a = ap.parse_args(argv)
+    from terrainnav.envs.plateau import plateau
+    from terrainnav.envs.terrain import natural_terrain
+
+    bench_scenario("plateau 12x12", plateau(), a.trials, a.nx_trials[0])
+    bench_scenario("Jacksboro 64x64", natural_terrain(size=64), a.trials, a.nx_trials[1])
+    if not a.skip_256:
+        bench_256()
+
+
+if __name__ == "__main__":
+    main()

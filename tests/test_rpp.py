@@ -329,3 +329,19 @@ def test_rpp_scaling_experiment_writes_its_outputs(tmp_path):
     trials = C.read_csv(tmp_path / "trials.csv")
     assert {r["agent"] for r in trials} == {"rpp", "lambda=3"} and all(r["reached"] == "1" for r in trials)
     assert all(float(r["plan_ms"]) > 0 for r in trials)
+
+
+def test_first_plan_looks_from_the_start_when_only_it_can_split_the_worlds():
+    run_mission = pytest.importorskip("terrainnav.mission").run_mission
+    # Both edges out of S are uncertain: before its first observation RPP knows no
+    # edge to walk, and only S itself (its incident edges) tells the worlds apart.
+    g = Graph.from_edges(4, [(0, 1), (0, 2), (1, 3), (2, 3)], [1.0, 2.0, 1.0, 2.0])
+    e01, e02 = (int(g.edge_id[g.slots([0], [v])][0]) for v in (1, 2))
+    s = Scenario(g, Visibility.incident_only(g), 0, 3, (Obstacle([e01], 0.5), Obstacle([e02], 0.5)))
+    agent = RPPAgent(s.probabilities)
+    agent.begin(s, np.random.default_rng(0))
+    plan = agent.plan(root(s))
+    assert plan.path.tolist() == [0] and plan.info["kind"] == "look"
+    for blocked, cost in (((), 2.0), ((0,), 4.0), ((1,), 2.0)):
+        m = run_mission(s, blocked, RPPAgent(s.probabilities), np.random.default_rng(0))
+        assert m.reached and m.cost == cost

@@ -56,7 +56,7 @@ def main(argv=None) -> dict:
     # 4. previews
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(17, 10), gridspec_kw={"wspace": 0.12})
+    fig, axes = plt.subplots(1, 2, figsize=(17.5, 10), gridspec_kw={"wspace": 0.2})
     for ax, (name, ms) in zip(axes, missions.items()):
         title = "Shortest-path agent" if name == "sp" else f"Reward agent, λ = {args.lam:g}"
         plot.plot_mission(scen, mission=ms, ax=ax, title=title, legend="below")

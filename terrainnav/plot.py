@@ -199,7 +199,9 @@ def plot_terrain(terrain, ax=None, *, contours=True, contour_interval=None, colo
             lw = np.where(index, 0.9, 0.4)
             cs = ax.contour(X, Y, zm, levels=levels, colors="#3b3b3b", linewidths=lw, alpha=0.8, zorder=1)
             lab = levels[index] if index.any() else levels[::max(1, len(levels) // 4)]
-            ax.clabel(cs, levels=lab, fmt=lambda v: f"{v:,.0f} m", fontsize=7, inline=True, inline_spacing=2)
+            digits = max(0, -math.floor(math.log10(interval)))
+            ax.clabel(cs, levels=lab, fmt=lambda v: f"{v:,.{digits}f} m", fontsize=7, inline=True,
+                      inline_spacing=2)
     if colorbar:
         sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
         ax.figure.colorbar(sm, ax=ax, shrink=0.7, label="elevation (m)")
@@ -675,7 +677,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
             replan_nodes.append(node)
     if replan_nodes:
         x, y = xy(replan_nodes)
-        ax.scatter(x, y, marker="D", s=70, facecolor="white", edgecolor="black", lw=1.6, zorder=6)
+        ax.scatter(x, y, marker="D", s=38, facecolor="white", edgecolor="black", lw=1.4, zorder=6.5)
         handles.append(Line2D([], [], marker="D", ls="", ms=8, mfc="white", mec="black", mew=1.6,
                               label="replan point"))
         labels += [(f"R{i + 1}", (a, b), "black") for i, (a, b) in enumerate(zip(x, y))]

@@ -300,11 +300,19 @@ class _Worlds:
         self.build_ms = (time.perf_counter() - t0) * 1e3
         return True
 
-    def expected(self, worlds, q, chunk=1 << 15) -> np.ndarray:
-        """``sum_w q[w] * dist[w, :]`` accumulated in float64, chunk by chunk."""
+    def expected(self, worlds, q, chunk=1 << 12) -> np.ndarray:
+        """``sum_w q[w] * dist[w, :]`` accumulated in float64, chunk by chunk.
+
+        Rows are gathered with ``np.take`` into one small reused buffer (4096
+        rows measured ~2.5x faster than fancy indexing large chunks).
+        """
         acc = np.zeros(self.dist.shape[1])
+        buf = np.empty((min(chunk, len(worlds)), self.dist.shape[1]), dtype=self.dist.dtype)
         for lo in range(0, len(worlds), chunk):
-            acc += q[lo:lo + chunk] @ self.dist[worlds[lo:lo + chunk]].astype(np.float64)
+            rows = worlds[lo:lo + chunk]
+            b = buf[:len(rows)]
+            np.take(self.dist, rows, axis=0, out=b)
+            acc += q[lo:lo + chunk] @ b.astype(np.float64)
         return acc
 
     def outcome_keys(self, worlds, classes) -> np.ndarray:
@@ -467,8 +475,11 @@ class RPPAgent(Agent):
             if len(cls) == 0:
                 continue
             key = m.outcome_keys(Y, cls)
-            _, inv = np.unique(key, axis=0 if key.ndim > 1 else None, return_inverse=True)
-            p_out = np.bincount(inv.ravel(), weights=q)
+            if len(cls) <= 20:                                          # keys < 2**20: count, no sort
+                p_out = np.bincount(key, weights=q)
+            else:
+                _, inv = np.unique(key, axis=0 if key.ndim > 1 else None, return_inverse=True)
+                p_out = np.bincount(inv.ravel(), weights=q)
             if (p_out > 0).sum() > 1:                                   # the view splits Y
                 ent[idx] = max(0.0, h_y - entropy_bits(p_out))
         ok = np.isfinite(ent)

@@ -266,6 +266,8 @@ def test_refuses_above_max_worlds_with_a_useful_message():
         RPPAgent([0.5, 0.1, 0.9, 1.0, 0.0], max_worlds=4)
     assert RPPAgent([0.5, 0.1, 0.9, 1.0, 0.0], max_worlds=8).n_worlds == 8     # p in {0, 1} is certain
     assert RPPAgent(np.full(21, 0.5), max_worlds=2 ** 21).n_worlds == 2 ** 21  # nothing computed yet
+    with pytest.raises(BudgetExceeded, match="at most 62 uncertain obstacles"):
+        RPPAgent(np.full(63, 0.5), max_worlds=2 ** 64)
 
 
 def test_walks_only_on_the_known_graph_and_reobserves():

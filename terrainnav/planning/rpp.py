@@ -46,6 +46,8 @@ METHODS = ("batched", "loop")
 #: Nodes per block-diagonal Dijkstra call of the batched method (~32k measured fastest
 #: on the 144-node plateau map: larger graphs make scipy's heap slower per node).
 BATCH_NODES = 1 << 15
+#: Worlds are int64 bit sets.
+MAX_UNCERTAIN = 62
 
 
 # -- pure helpers ------------------------------------------------------------
@@ -233,7 +235,7 @@ def _check_prior(prior) -> np.ndarray:
 
 
 def budget_message(n_uncertain: int, max_worlds: int) -> str:
-    """The refusal text of RPP's world budget (shared with the CLI)."""
+    """The refusal text of RPP's world budget."""
     return (f"RPP would enumerate 2^{n_uncertain} = {2 ** n_uncertain:,} worlds of {n_uncertain} uncertain "
             f"obstacles, over its limit max_worlds={max_worlds:,}; raise it with RPPAgent(..., "
             f"max_worlds={2 ** n_uncertain}) or the agent spec 'rpp:max_worlds={2 ** n_uncertain}' "
@@ -281,9 +283,11 @@ class _Worlds:
     def estimate(self) -> dict:
         """Work and memory of the world distances, before doing them."""
         k = 1 << self.n
+        dist = k * len(self.columns) * 4
         return {"n_uncertain": self.n, "worlds": k, "dijkstra_nodes": k * self.graph.n_nodes,
-                "dijkstra_arcs": k * self.graph.n_arcs,
-                "distance_bytes": k * len(self.columns) * 4}
+                "dijkstra_arcs": k * self.graph.n_arcs, "distance_bytes": dist,
+                # + probabilities, support and one belief (8 bytes per world each)
+                "total_bytes": dist + 24 * k}
 
     def ensure(self):
         if self.dist is not None:
@@ -374,6 +378,9 @@ class RPPAgent(Agent):
         self.max_worlds, self.batch_nodes = int(max_worlds), int(batch_nodes)
         self.n_uncertain = int(((self.prior > 0) & (self.prior < 1)).sum())
         self.n_worlds = 1 << self.n_uncertain
+        if self.n_uncertain > MAX_UNCERTAIN:
+            raise BudgetExceeded(f"RPP supports at most {MAX_UNCERTAIN} uncertain obstacles (worlds are "
+                                 f"int64 bit sets), got {self.n_uncertain}")
         if self.n_worlds > self.max_worlds:
             raise BudgetExceeded(budget_message(self.n_uncertain, self.max_worlds))
         self._model = None

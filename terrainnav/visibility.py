@@ -151,6 +151,8 @@ TOLERANCE = 1e-9
 #: ``build`` switches to on-demand rows when the full matrix would need more.
 DEFAULT_MAX_BYTES = 1 << 30
 _BUF_BYTES = 64 << 20
+#: ``los`` builds of grids whose (cells x cells) pair matrix fits in this use :func:`los_pairs`.
+_PAIRS_BYTES = 256 << 20
 
 
 def _check_model(model):
@@ -442,6 +444,20 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         def row_fn(v):
             return block([v])[1]
         return Visibility(n, e, row_fn=row_fn, meta=meta)
+
+    pairs = None
+    if model == "los" and (H * W) ** 2 <= _PAIRS_BYTES:
+        # small grid: every observer/target pair in one call, offset by offset
+        pairs = np.zeros((H * W, H * W), dtype=bool)
+        klos.los_pairs(h, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2, range2, pairs)
+
+        def block(obs):  # noqa: F811 - the same rows, read from the pair matrix
+            obs = np.asarray(obs, dtype=np.int64)
+            counts = np.zeros(len(obs), dtype=np.int64)
+            buf = np.empty((len(obs), cap), dtype=np.int64)
+            klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+            keep = np.arange(cap)[None, :] < counts[:, None]
+            return counts, buf[keep]
 
     starts = range(0, n, bsize)
     bar = None

@@ -208,6 +208,175 @@ def los_rows(h, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2
                    0, 0, out[b])
 
 
+@njit(cache=True, nogil=True)
+def _pairs_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, out):
+    """Every observer/target pair ``(O, O + (dr, dc))`` at once, for one offset.
+
+    The crossings of the segment depend only on the offset, so they are
+    listed once and evaluated for all observers of a grid row together:
+    the inner loop runs along contiguous memory (vectorisable).
+    """
+    H, W = h.shape
+    adr = abs(dr)
+    adc = abs(dc)
+    sr = 1 if dr > 0 else -1
+    sc = 1 if dc > 0 else -1
+    ncross = max(adr - 1, 0) + max(adc - 1, 0)
+    ra = np.empty(ncross, np.int64)
+    ca = np.empty(ncross, np.int64)
+    rb = np.empty(ncross, np.int64)
+    cb = np.empty(ncross, np.int64)
+    ff = np.empty(ncross)
+    tt = np.empty(ncross)
+    thr = np.empty(ncross)
+    n = 0
+    # crossings in order of distance from the observer (row and column lines
+    # merged), so most hidden targets are settled by the first few
+    i_r = 1
+    i_c = 1
+    while n < ncross:
+        # next row line at t = i_r/adr, next column line at t = i_c/adc
+        take_row = i_c >= adc or (i_r < adr and i_r * adc <= i_c * adr)
+        if take_row:
+            k = i_r
+            q = (k * adc) // adr
+            rem = k * adc - q * adr
+            ra[n] = sr * k
+            ca[n] = sc * q
+            rb[n] = sr * k
+            cb[n] = sc * q + (sc if rem else 0)
+            ff[n] = rem / adr
+            tt[n] = k / adr
+            i_r += 1
+        else:
+            k = i_c
+            q = (k * adr) // adc
+            rem = k * adr - q * adc
+            ca[n] = sc * k
+            ra[n] = sr * q
+            cb[n] = sc * k
+            rb[n] = sr * q + (sr if rem else 0)
+            ff[n] = rem / adc
+            tt[n] = k / adc
+            i_c += 1
+        n += 1
+    for i in range(n):
+        thr[i] = tol + kcurv * tt[i] * tt[i] * d2m
+    if n > 2:  # visit them from both ends alternately: near the observer or near the target
+        order = np.empty(n, np.int64)
+        lo = 0
+        hi = n - 1
+        for i in range(n):
+            if i % 2 == 0:
+                order[i] = lo
+                lo += 1
+            else:
+                order[i] = hi
+                hi -= 1
+        ra = ra[order]
+        ca = ca[order]
+        rb = rb[order]
+        cb = cb[order]
+        ff = ff[order]
+        tt = tt[order]
+        thr = thr[order]
+    r_lo = max(0, -dr)
+    r_hi = min(H, H - dr)
+    c_lo = max(0, -dc)
+    c_hi = min(W, W - dc)
+    nc = c_hi - c_lo
+    if nc <= 0:
+        return
+    act = np.empty(nc, np.int64)
+    ze = np.empty(nc)
+    dz = np.empty(nc)
+    for r0 in range(r_lo, r_hi):
+        r1 = r0 + dr
+        nact = 0
+        for j in range(nc):
+            c0 = c_lo + j
+            if h[r0, c0] != h[r0, c0] or h[r1, c0 + dc] != h[r1, c0 + dc]:
+                continue  # nodata observer or target: never a visible pair
+            ze[j] = h[r0, c0] + oh
+            dz[j] = h[r1, c0 + dc] + th - kcurv * d2m - ze[j]
+            act[nact] = j
+            nact += 1
+        # the observers of this row still seeing their target, compacted after
+        # every crossing
+        for i in range(n):
+            if nact == 0:
+                break
+            rA = r0 + ra[i]
+            rB = r0 + rb[i]
+            cA = c_lo + ca[i]
+            cB = c_lo + cb[i]
+            f = ff[i]
+            t = tt[i]
+            e = thr[i]
+            m2 = 0
+            for m in range(nact):
+                j = act[m]
+                a = h[rA, cA + j]
+                z = a + f * (h[rB, cB + j] - a)
+                if not z > ze[j] + t * dz[j] + e:
+                    act[m2] = j
+                    m2 += 1
+            nact = m2
+        for m in range(nact):
+            c0 = c_lo + act[m]
+            c1 = c0 + dc
+            out[r0 * W + c0, r1 * W + c1] = True
+            if symmetric:
+                out[r1 * W + c1, r0 * W + c0] = True
+
+
+@njit(cache=True, parallel=True)
+def los_pairs(h, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out):
+    """All-pairs ``los`` visibility of the cells: ``out[O, T]`` (flat raster ids), (n, n) bool.
+
+    Same answer as :func:`los_window` for every observer.  ``prange`` over
+    offsets ``(dr, dc)``; each writes only its own pairs.  When
+    ``oh == th`` the sight line is symmetric, so only half the offsets are
+    computed and each result is written both ways.
+    """
+    H, W = h.shape
+    symmetric = oh == th
+    n_off = (2 * H - 1) * (2 * W - 1)
+    for o in prange(n_off):
+        dr = o // (2 * W - 1) - (H - 1)
+        dc = o % (2 * W - 1) - (W - 1)
+        if symmetric and (dr < 0 or (dr == 0 and dc <= 0)):
+            continue
+        if not symmetric and dr == 0 and dc == 0:
+            continue
+        if abs(dr) <= 1 and abs(dc) <= 1:
+            for r0 in range(max(0, -dr), min(H, H - dr)):
+                for c0 in range(max(0, -dc), min(W, W - dc)):
+                    r1 = r0 + dr
+                    c1 = c0 + dc
+                    if h[r0, c0] == h[r0, c0] and h[r1, c1] == h[r1, c1]:
+                        out[r0 * W + c0, r1 * W + c1] = True
+                        if symmetric:
+                            out[r1 * W + c1, r0 * W + c0] = True
+            continue
+        if dr * dr * rsr2 + dc * dc * rsc2 > range2:
+            continue
+        _pairs_offset(h, dr, dc, oh, th, tol, kcurv, dr * dr * csr2 + dc * dc * csc2, symmetric, out)
+    for i in prange(H * W):  # the observer's own cell
+        if h[i // W, i % W] == h[i // W, i % W]:
+            out[i, i] = True
+
+
+@njit(cache=True, parallel=True)
+def rows_from_pairs(pairs, H, W, obs, node_of_cell, node_rc, indptr, indices, edge_id, counts, buf):
+    """Visibility rows of the nodes ``obs`` from an all-pairs cell matrix."""
+    for b in prange(len(obs)):
+        u = obs[b]
+        o = node_rc[u, 0] * W + node_rc[u, 1]
+        vis = pairs[o].reshape((H, W))
+        counts[b] = observer_row(vis, 0, 0, u, node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
+
+
 def earth_curvature_coefficient(refraction, radius=6371008.8):
     """``(1 - refraction) / (2 R)``: metres of drop per squared metre of distance."""
     return (1.0 - refraction) / (2.0 * radius)

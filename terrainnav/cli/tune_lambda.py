@@ -1,0 +1,141 @@
+"""``terrainnav tune-lambda SCENARIO|MAP.npz --out DIR``: choose λ by simulation.
+
+Flies the reward agent for a grid of λ on realisations drawn from the
+blockage estimate (common random numbers, successive halving; see
+``terrainnav.tuning``), prints the chosen λ, each λ's expected cost with its
+95 % interval beside SP's, and how the choice fares if the true p is half or
+double the estimate.  Writes ``DIR/tuning.json`` and ``DIR/tuning.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from .options import CLIError, OneLineCommand, goal_opt, handle_errors, json_opt, point_mode_options, seed_opt, \
+    start_opt
+
+
+def parse_lambdas(text) -> list:
+    """``"0,1,3"`` -> ``[0.0, 1.0, 3.0]`` (each a finite number >= 0).
+
+    >>> parse_lambdas("0, 0.5,3")
+    [0.0, 0.5, 3.0]
+    """
+    from ..planning.utility import check_lambda
+
+    out = []
+    for item in str(text).split(","):
+        item = item.strip()
+        if not item:
+            continue
+        try:
+            out.append(check_lambda(float(item)))
+        except ValueError:
+            raise ValueError(f"--lambdas: {item!r} is not a finite number >= 0") from None
+    if not out:
+        raise ValueError("--lambdas: give at least one value, e.g. 0,1,3")
+    return out
+
+
+def load_source(path, start=None, goal=None, point_mode="rowcol", p=0.5, seed=0):
+    """A Scenario from SCENARIO.json, or from MAP.npz with start/goal and automatic ovals."""
+    path = Path(path)
+    if path.suffix.lower() == ".npz":
+        from ..map import load_map
+        from ..tuning import scenario_from_map
+        from .options import resolve_point
+
+        m = load_map(path)
+        s = resolve_point(m, None, start or "top-right", point_mode, name="--start")
+        g = resolve_point(m, None, goal or "bottom-left", point_mode, name="--goal")
+        if s == g:
+            raise ValueError(f"--start and --goal are the same node ({s})")
+        return scenario_from_map(m, s, g, p=0.5 if p is None else p, seed=seed, name=path.stem)
+    if start or goal:
+        raise ValueError(f"{path}: --start/--goal apply to a MAP.npz; a scenario has its own")
+    from ..scenario import Scenario
+
+    return Scenario.load(path)
+
+
+def write_outputs(result, out_dir) -> tuple:
+    """``DIR/tuning.json`` and ``DIR/tuning.png``, each written atomically."""
+    from .. import plot
+    from .._io import atomic_open
+    from ..tuning import plot_tuning
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise FileNotFoundError(f"--out {out}: parent folder {out.parent} does not exist")
+    out.mkdir(exist_ok=True)
+    jpath, ppath = out / "tuning.json", out / "tuning.png"
+    with atomic_open(jpath, "w") as fh:
+        json.dump(result.to_dict(), fh, indent=1)
+    plot.use_file_backend()
+    axes = plot_tuning(result)
+    try:
+        plot.save_preview(ppath, axes[0], dpi=150, min_width_px=1000)
+    finally:
+        plot.close(axes[0])
+    return jpath, ppath
+
+
+@click.command("tune-lambda", cls=OneLineCommand)
+@click.argument("source", metavar="SCENARIO|MAP.npz", type=click.Path(dir_okay=False))
+@click.option("--p-estimate", type=float, default=None, metavar="P",
+              help="Your rough blockage probability, for every obstacle (default: the scenario's).")
+@click.option("--objective", type=click.Choice(["mean", "mean+std", "cvar90"]), default="mean",
+              show_default=True, help="What to minimise over the realisations' costs.")
+@click.option("--budget", type=float, default=None, metavar="SECONDS",
+              help="Wall-clock limit; the search decides on what it has when it runs out.")
+@click.option("--lambdas", default="0,0.25,0.5,1,2,3,5,10", show_default=True,
+              help="Candidate λ (0, the SP agent, is always added).")
+@click.option("--trials", type=click.IntRange(min=2), default=64, show_default=True,
+              help="Connected realisations a finalist λ is flown on.")
+@click.option("--min-trials", type=click.IntRange(min=2), default=8, show_default=True,
+              help="Realisations of the first halving round.")
+@click.option("--full-grid", is_flag=True, help="No successive halving: fly every λ on every realisation.")
+@click.option("--no-sp-guard", is_flag=True,
+              help="Take the best λ even when it is not clearly better than SP.")
+@click.option("--no-robustness", is_flag=True, help="Skip the p/2 and 2p check.")
+@click.option("--preset", type=click.Choice(["paper", "code"]), default="paper", show_default=True,
+              help="Method preset of the reward agent.")
+@start_opt(required=False)
+@goal_opt(required=False)
+@point_mode_options
+@seed_opt
+@json_opt
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), metavar="DIR",
+              help="Folder for tuning.json and tuning.png (created if missing).")
+@handle_errors
+def command(source, p_estimate, objective, budget, lambdas, trials, min_trials, full_grid, no_sp_guard,
+            no_robustness, preset, start, goal, point_mode, seed, as_json, out_dir):
+    """Choose the reward weight λ for SCENARIO (or MAP.npz with --start/--goal and
+    automatic oval obstacles) by simulation with common random numbers."""
+    from ..tuning import tune_lambda
+
+    if p_estimate is not None and not 0.0 <= p_estimate <= 1.0:
+        raise CLIError(f"--p-estimate {p_estimate:g} is not a probability in [0, 1]")
+    if budget is not None and not budget > 0:
+        raise CLIError(f"--budget {budget:g} must be a positive number of seconds")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise CLIError(f"--out {out}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise CLIError(f"--out {out}: parent folder {out.parent} does not exist")
+    lams = parse_lambdas(lambdas)
+    scenario = load_source(source, start, goal, point_mode, p_estimate, seed)
+    res = tune_lambda(scenario, lambdas=lams, objective=objective, p_estimate=p_estimate, trials=trials,
+                      min_trials=min(min_trials, trials), seed=seed, budget=budget, sp_guard=not no_sp_guard,
+                      robustness=not no_robustness, agent_options={"preset": preset}, halving=not full_grid)
+    jpath, ppath = write_outputs(res, out)
+    if as_json:
+        click.echo(json.dumps(res.to_dict(), indent=1))
+        return
+    click.echo(res.format())
+    click.echo(f"wrote {jpath} and {ppath}")

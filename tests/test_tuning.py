@@ -1,0 +1,309 @@
+"""The λ tuner and the map-only gain predictor (issue 8).
+
+Oracles: the issue's three properties on the plateau map (tuner vs a fine full
+grid; p = 0 picks SP; successive halving = full grid), the tuner's costs vs an
+independent ``simulate`` run, statistics vs scipy and brute force, the
+predictor's formula on hand-checked toys.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from terrainnav import envs
+from terrainnav.graph import Graph
+from terrainnav.map import Map, save_map
+from terrainnav.planning.agents import RewardAgent
+from terrainnav.scenario import Obstacle, Scenario
+from terrainnav.simulate import simulate
+from terrainnav.terrain import Terrain
+from terrainnav.tuning import (STREAM, cvar, mean_ci, objective_value, paired_interval, predict_gain,
+                               scaled_probabilities, tune_lambda)
+from terrainnav.visibility import Visibility
+
+
+@pytest.fixture(scope="module")
+def plateau():
+    return envs.plateau_map(p=0.5)
+
+
+@pytest.fixture(scope="module")
+def plateau_result(plateau):
+    return tune_lambda(plateau, trials=16, seed=0, robustness=True, robust_trials=8)
+
+
+def _toy(p=0.5):
+    """Route 0-1-3 (cost 2) or 0-2-4-3 (cost 3); edge 2 (1-3) may be blocked; node 2 sees it."""
+    g = Graph.from_edges(5, [[0, 1], [0, 2], [1, 3], [2, 4], [3, 4]], [1, 1, 1, 1, 1.0])
+    vis = Visibility.from_lists(g, [[0, 1], [0, 2], [1, 2, 3], [2, 4], [3, 4]])
+    return Scenario(g, vis, 0, 3, (Obstacle([2], p),))
+
+
+# -- the issue's properties ------------------------------------------------------
+def test_plateau_half_picks_positive_lambda_within_best_interval_of_fine_grid(plateau, plateau_result):
+    r = plateau_result
+    assert r.chosen_lambda > 0
+    fine = tune_lambda(plateau, lambdas=np.arange(0, 10.01, 0.5), trials=16, seed=0, halving=False,
+                       robustness=False)
+    best = min(fine.candidates, key=lambda c: c["mean"])
+    lo, hi = best["ci95"]
+    chosen = fine.candidate(r.chosen_lambda) if r.chosen_lambda in fine.costs else r.candidate(r.chosen_lambda)
+    assert lo <= chosen["mean"] <= hi
+    # and it clearly beats SP there (the paper: lambda = 3 beats SP at p = 0.5)
+    assert r.gain["ci95"][0] > 0
+
+
+def test_p_zero_picks_lambda_zero_or_a_tie(plateau):
+    r = tune_lambda(plateau, p_estimate=0.0, trials=8, seed=3, robustness=False)
+    assert r.chosen_lambda == 0.0 or r.candidate(r.chosen_lambda)["mean"] == r.sp["mean"]
+    assert r.sp["mean"] == 22.0 and r.sp["std"] == 0.0        # nothing blocked: the shortest path
+    assert all(c["mean"] >= 22.0 for c in r.candidates)
+
+
+@pytest.mark.parametrize("case", ["toy", "plateau6", "plateau18", "plateau18-cvar"])
+def test_successive_halving_matches_full_grid(case, plateau):
+    kw = {"trials": 12, "seed": 5, "robustness": False, "lambdas": (0.5, 1, 3, 10)}
+    if case == "toy":
+        s = _toy(0.6)
+    elif case == "plateau6":
+        s = envs.plateau_map(p=0.5, n_chokepoints=6)
+    else:
+        s = plateau
+    if case.endswith("cvar"):
+        kw["objective"] = "cvar90"
+    sh = tune_lambda(s, min_trials=3, **kw)
+    full = tune_lambda(s, halving=False, **kw)
+    assert sh.chosen_lambda == full.chosen_lambda
+    assert sh.missions <= full.missions == full.full_grid_missions
+    # common random numbers: the same lambda flies the same missions in both searches
+    for lam, costs in sh.costs.items():
+        assert costs == full.costs[lam][:len(costs)]
+
+
+def test_halving_is_a_small_multiple_of_one_evaluation(plateau, plateau_result):
+    r = tune_lambda(plateau, trials=32, min_trials=4, seed=0, robustness=False)
+    n = r.connected
+    # 7 lambdas > 0: rounds of 4, 8, 16, 32 realisations keep 7, 4, 2, 1 -> 28 + 16 + 16 + 16 missions
+    assert [rd["trials"] for rd in r.rounds] == [4, 8, 16, 32]
+    assert [len(rd["alive"]) for rd in r.rounds] == [7, 4, 2, 1] or r.missions < 76
+    assert r.missions <= 76 <= 2.5 * n < r.full_grid_missions == 7 * n
+    r, n = plateau_result, plateau_result.connected
+    assert [rd["trials"] for rd in r.rounds] == sorted(rd["trials"] for rd in r.rounds)
+    assert r.rounds[-1]["trials"] == n
+
+
+# -- independent oracles -------------------------------------------------------------
+def test_costs_equal_an_independent_simulate_run(plateau):
+    s = plateau.with_probability(0.2)            # every draw connected: draw index == trial number
+    r = tune_lambda(s, lambdas=(3,), trials=6, seed=11, halving=False, robustness=False)
+    assert r.draws == r.connected == 6
+    sim = simulate(s, ["sp", RewardAgent(3, name=STREAM)], realizations=[list(x) for x in r.realizations], seed=11)
+    assert [t.cost for t in sim if t.agent == "sp"] == r.costs[0.0]
+    assert [t.cost for t in sim if t.agent == STREAM] == r.costs[3.0]
+    c = r.candidate(3)
+    assert c["mean"] == pytest.approx(np.mean(r.costs[3.0]))
+    assert c["std"] == pytest.approx(np.std(r.costs[3.0]))
+
+
+def test_deterministic_for_a_seed(plateau):
+    a = tune_lambda(plateau, trials=6, seed=2, robust_trials=4).to_dict()
+    b = tune_lambda(plateau, trials=6, seed=2, robust_trials=4).to_dict()
+    a["search"].pop("elapsed_s"), b["search"].pop("elapsed_s")
+    assert a == b
+    c = tune_lambda(plateau, trials=6, seed=3, robustness=False)
+    assert c.realizations != tune_lambda(plateau, trials=6, seed=2, robustness=False).realizations
+
+
+def test_robustness_rows_at_half_and_double(plateau_result):
+    rob = plateau_result.robustness
+    assert [r["factor"] for r in rob] == [0.5, 1.0, 2.0]
+    assert [r["p"] for r in rob] == [0.25, 0.5, 1.0]
+    lam = plateau_result.chosen_lambda
+    for r in rob:
+        assert set(r["agents"]) == {"sp", f"lambda={lam:g}"}
+        g = r["gain"]
+        assert g["mean"] == pytest.approx(r["agents"]["sp"]["mean"] - r["agents"][f"lambda={lam:g}"]["mean"])
+        assert g["ci95"][0] <= g["mean"] <= g["ci95"][1]
+
+
+def test_json_schema(plateau_result):
+    d = json.loads(json.dumps(plateau_result.to_dict()))
+    assert {"chosen_lambda", "objective", "candidates", "sp"} <= set(d)
+    for c in d["candidates"]:
+        assert {"lambda", "mean", "std", "ci95", "trials"} <= set(c)
+        assert len(c["ci95"]) == 2 and c["ci95"][0] <= c["mean"] <= c["ci95"][1]
+    assert {"mean", "ci95"} <= set(d["sp"])
+    assert d["chosen_lambda"] in [c["lambda"] for c in d["candidates"]]
+    assert d["candidates"][0]["lambda"] == 0.0 and d["candidates"][0]["mean"] == d["sp"]["mean"]
+
+
+def test_sp_guard_keeps_sp_when_no_lambda_is_clearly_better():
+    # nothing can block: every lambda ties or loses, so SP (lambda = 0) is kept
+    r = tune_lambda(_toy(0.0), lambdas=(1, 3), trials=4, min_trials=2, robustness=False)
+    assert r.chosen_lambda == 0.0 and "no lambda > 0" in r.reason
+    # p = 1: edge 1-3 always blocked; SP walks 0-1, sees it, walks back and round: 5
+    r1 = tune_lambda(_toy(1.0), lambdas=(1, 3), trials=4, min_trials=2, robustness=False)
+    assert r1.sp["mean"] == 5.0
+    assert r1.candidate(r1.chosen_lambda)["mean"] <= 5.0
+
+
+def test_budget_stops_the_search(plateau):
+    r = tune_lambda(plateau, trials=64, seed=0, budget=1e-4, robustness=True)
+    assert r.budget_hit
+    assert r.chosen_lambda == 0.0 or r.candidate(r.chosen_lambda)["trials"] >= 1
+    assert r.missions < r.full_grid_missions
+
+
+# -- statistics ----------------------------------------------------------------
+def test_cvar_vs_brute_force(rng):
+    for n in (10, 20, 50):
+        x = rng.normal(30, 5, n)
+        assert cvar(x, 0.9) == pytest.approx(np.sort(x)[-n // 10:].mean())
+    x = rng.random(7)
+    assert cvar(x, 0.0) == pytest.approx(x.mean())
+    assert cvar(x, 1.0) == x.max()
+    assert objective_value(x, "cvar90") == cvar(x, 0.9)
+    assert objective_value(x, "mean+std") == pytest.approx(x.mean() + x.std())
+
+
+def test_intervals_vs_scipy(rng):
+    x = rng.normal(10, 2, 25)
+    lo, hi = mean_ci(x)
+    ref = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
+    assert (lo, hi) == pytest.approx(ref)
+    y = x + rng.normal(1, 0.5, 25)
+    assert paired_interval(y, x) == pytest.approx(stats.t.interval(0.95, 24, loc=(y - x).mean(), scale=stats.sem(y - x)))
+    lo, hi = paired_interval(y, x, "cvar90", np.random.default_rng(0))
+    assert lo <= objective_value(y, "cvar90") - objective_value(x, "cvar90") <= hi
+
+
+def test_scaled_probabilities_caps_at_one():
+    s = Scenario(_toy().graph, _toy().visibility, 0, 3, (Obstacle([2], 0.3), Obstacle([4], 0.7)))
+    assert scaled_probabilities(s, 2).probabilities.tolist() == [0.6, 1.0]
+    assert scaled_probabilities(s, 0.5).probabilities.tolist() == [0.15, 0.35]
+
+
+# -- the predictor ---------------------------------------------------------------
+def test_predictor_hand_checked_toy():
+    # SP (0-1-3) sees edge 1-3 at node 1: loss = 1 (walk in) + 4 (1-0-2-4-3) - 3 = 2
+    # node 2: detour 1, extra if blocked 0 -> G = p * 2 - 1 * (1 - p)
+    for p in (0.2, 0.5, 0.9):
+        pred = predict_gain(_toy(p))
+        want = max(0.0, p * 2 - (1 - p))
+        assert pred.exposure == pytest.approx(2 * p)
+        assert pred.gain == pytest.approx(want)
+        assert pred.vantage == (2 if want > 0 else None)
+    assert predict_gain(_toy(0.2), p=0.9).gain == pytest.approx(0.9 * 2 - 0.1)
+
+
+def test_predictor_no_gain_without_remote_sight():
+    s = _toy(0.5)
+    blind = Scenario(s.graph, Visibility.incident_only(s.graph), 0, 3, s.obstacles)
+    pred = predict_gain(blind)
+    assert pred.gain == 0.0 and pred.vantage is None and pred.exposure > 0
+
+
+def test_predictor_ranks_plateau_above_no_chokepoints(plateau):
+    high = predict_gain(plateau)
+    assert high.gain > 0 and high.source == "obstacles"
+    none = predict_gain(envs.plateau_map(p=0.0))
+    assert none.gain == 0.0 and none.exposure == 0.0
+    util = predict_gain(envs.plateau_map(n_chokepoints=0), p=0.5)   # no obstacles: SP's edges by U(e)
+    assert util.source == "utility" and util.gain >= 0
+
+
+# -- bad input -------------------------------------------------------------------
+@pytest.mark.parametrize("kw, match", [
+    ({"objective": "median"}, "objective must be one of"),
+    ({"p_estimate": 1.5}, "probability in"),
+    ({"lambdas": (-1,)}, "lambda"),
+    ({"trials": 1}, "trials must be >= 2"),
+    ({"budget": 0}, "positive number of seconds"),
+    ({"eta": 1}, "eta must be >= 2"),
+])
+def test_bad_arguments(kw, match):
+    with pytest.raises(ValueError, match=match):
+        tune_lambda(_toy(), **kw)
+
+
+def test_not_a_scenario_and_always_cut_off():
+    with pytest.raises(TypeError, match="Scenario"):
+        tune_lambda("plateau.json")
+    g = Graph.from_edges(3, [[0, 1], [1, 2]], [1.0, 1.0])
+    s = Scenario(g, Visibility.incident_only(g), 0, 2, (Obstacle([1], 1.0),))
+    with pytest.raises(ValueError, match="cuts the goal off"):
+        tune_lambda(s, trials=2)
+
+
+# -- CLI -------------------------------------------------------------------------
+def test_cli_writes_json_and_png(tmp_path, cli_runner):
+    from terrainnav.cli.main import cli
+
+    path = tmp_path / "s.json"
+    envs.plateau_map(p=0.5, n_chokepoints=6).save(path)
+    out = tmp_path / "tune"
+    res = cli_runner.invoke(cli, ["tune-lambda", str(path), "--trials", "6", "--min-trials", "3",
+                                  "--lambdas", "1,3", "--no-robustness", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "chosen lambda =" in res.output
+    d = json.loads((out / "tuning.json").read_text())
+    assert [c["lambda"] for c in d["candidates"]] == [0.0, 1.0, 3.0]
+    assert (out / "tuning.png").stat().st_size > 10_000
+    res2 = cli_runner.invoke(cli, ["tune-lambda", str(path), "--trials", "6", "--min-trials", "3",
+                                   "--lambdas", "1,3", "--no-robustness", "--json", "--out", str(out)])
+    d2 = json.loads(res2.output)
+    d.pop("search"), d2.pop("search")
+    assert d == d2
+
+
+def test_cli_on_a_map_file(tmp_path, cli_runner):
+    from terrainnav.cli.main import cli
+    from terrainnav.graph import grid_graph
+    from terrainnav.visibility import build
+
+    yy, xx = np.mgrid[0:20, 0:20]
+    z = 3 * np.exp(-((yy - 6) ** 2 + (xx - 13) ** 2) / 10.0) + 2 * np.exp(-((yy - 14) ** 2 + (xx - 5) ** 2) / 8.0)
+    t = Terrain.from_array(z, height_range=(0, 10))
+    g = grid_graph(t, 4)
+    save_map(Map(t, g, build(t, g, model="gate", max_range=10)), tmp_path / "m.npz")
+    res = cli_runner.invoke(cli, ["tune-lambda", str(tmp_path / "m.npz"), "--p-estimate", "0.5", "--trials", "4",
+                                  "--min-trials", "2", "--lambdas", "3", "--no-robustness",
+                                  "--out", str(tmp_path / "o")])
+    assert res.exit_code == 0, res.output
+    assert json.loads((tmp_path / "o" / "tuning.json").read_text())["p_estimate"] == 0.5
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--p-estimate", "2"], "--p-estimate 2 is not a probability"),
+    (["--budget", "-1"], "--budget -1 must be a positive"),
+    (["--lambdas", "1,x"], "'x' is not a finite number"),
+    (["--objective", "median"], "median"),
+    (["--start", "0,0"], "apply to a MAP.npz"),
+])
+def test_cli_bad_input_one_line_exit_2(tmp_path, cli_runner, args, match):
+    from terrainnav.cli.main import cli
+
+    path = tmp_path / "s.json"
+    _toy().save(path)
+    out = tmp_path / "o"
+    res = cli_runner.invoke(cli, ["tune-lambda", str(path), "--trials", "2", *args, "--out", str(out)])
+    assert res.exit_code == 2
+    assert match in res.output and len(res.output.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_cli_missing_file_and_bad_out(tmp_path, cli_runner):
+    from terrainnav.cli.main import cli
+
+    res = cli_runner.invoke(cli, ["tune-lambda", str(tmp_path / "nope.json"), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and "nope.json" in res.output
+    f = tmp_path / "file"
+    f.write_text("x")
+    path = tmp_path / "s.json"
+    _toy().save(path)
+    res = cli_runner.invoke(cli, ["tune-lambda", str(path), "--out", str(f)])
+    assert res.exit_code == 2 and "is a file" in res.output

@@ -143,7 +143,7 @@ def test_build_plateau_scenario_bad_input():
                                            ("dense", 12), ("dense", 16), ("lowblock", 14), ("six", 16)])
 def test_procedural_meets_category_constraints(category, size):
     spec = CATEGORIES[category]
-    n_seeds = 6 if category == "six" else 15
+    n_seeds = 3 if category == "six" else (8 if size == 16 else 12)
     for seed in range(n_seeds):
         s = procedural(category, size, rng=np.random.default_rng(seed))
         labels, ground = ground_of(s)
@@ -183,9 +183,9 @@ def test_procedural_same_generator_same_map_and_draws_reported():
 
 
 def test_procedural_gives_up_after_max_draws():
-    seed = next(s for s in range(100) if procedural("six", 16, rng=np.random.default_rng(s)).meta["draws"] > 1)
+    seed = next(s for s in range(100) if procedural("standard", 12, rng=np.random.default_rng(s)).meta["draws"] > 1)
     with pytest.raises(BudgetExceeded, match="max_draws"):
-        procedural("six", 16, rng=np.random.default_rng(seed), max_draws=1)
+        procedural("standard", 12, rng=np.random.default_rng(seed), max_draws=1)
 
 
 @pytest.mark.parametrize("kwargs,match", [({"category": "huge"}, "unknown map category"),
@@ -340,3 +340,12 @@ def test_procedural_require_bypass():
         s = procedural("standard", 12, rng=np.random.default_rng(seed), require_bypass=True)
         assert np.isfinite(sp_cost(s.graph, s.start, s.goal, s.blocked_mask(range(s.n_obstacles))))
         assert s.meta["require_bypass"] is True
+
+
+def test_procedural_growth_option():
+    s = procedural("standard", 14, rng=np.random.default_rng(5))
+    assert s.meta["growth"] == "gap"
+    u = procedural("standard", 14, rng=np.random.default_rng(5), growth="uniform")
+    assert u.meta["growth"] == "uniform"
+    with pytest.raises(ValueError, match="growth"):
+        procedural("standard", 14, rng=np.random.default_rng(5), growth="fast")

@@ -6,11 +6,14 @@ One draw:
    of the grid stays ground, so start and goal corners are always free), no two
    seeds closer than 2 cells (Chebyshev);
 2. grow the plateaus as rectangles, one side by one row or column at a time,
-   chosen uniformly among the legal moves, until the plateau coverage reaches
-   a target drawn uniformly from the category's range; a move is legal when
-   the grown plateau stays in the interior and keeps at least one ground cell
-   (8-neighbourhood) between itself and every other plateau, so the free space
-   between two plateaus that met is a 1-node-wide corridor;
+   until the plateau coverage reaches a target drawn uniformly from the
+   category's range.  A move is legal when the grown plateau stays in the
+   interior and keeps at least one ground cell (8-neighbourhood) between
+   itself and every other plateau.  With ``growth="gap"`` (default) the move
+   is drawn uniformly among the legal moves that face the narrowest gap (to
+   another plateau or to the outer ring), so the free space between plateaus
+   closes to 1-node-wide corridors first and what coverage leaves over stays
+   open; ``growth="uniform"`` draws among all legal moves;
 3. give each plateau 2 or 3 entry edges (cost 3) on distinct sides where it can;
 4. find the corridors -- maximal runs of ground nodes with exactly two ground
    neighbours (start and goal end a run) -- and make the last ``end_edges``
@@ -48,7 +51,7 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 
 def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Generator,
                end_edges: int = 1, p: float | None = None, require_bypass: bool = False,
-               max_draws: int = 10_000):
+               growth: str = "gap", max_draws: int = 10_000):
     """Draw a plateau map of ``category`` on a ``size`` x ``size`` grid.
 
     Parameters
@@ -62,6 +65,8 @@ def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Gen
         Chokepoint edges taken at each end of every corridor.  The default 1
         gives the paper's 18-24 chokepoints (docs/environments.md: with 2 or
         3 per end a map has 30-50, never inside the categories' ranges).
+    growth : {"gap", "uniform"}
+        How a growth move is chosen (module docstring).
     require_bypass : bool
         Also require a start-goal route that avoids every chokepoint (over
         the plateaus), so no realisation disconnects the map.  Not in the
@@ -89,9 +94,11 @@ def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Gen
         raise ValueError(f"category {category!r} supports sizes {list(spec['sizes'])}, got {size!r}")
     if end_edges not in (1, 2, 3):
         raise ValueError(f"end_edges must be 1, 2 or 3, got {end_edges!r}")
+    if growth not in ("gap", "uniform"):
+        raise ValueError(f"growth must be 'gap' or 'uniform', got {growth!r}")
     p = spec["p"] if p is None else float(p)
     for draw in range(1, max_draws + 1):
-        got = _draw(size, spec, end_edges, rng)
+        got = _draw(size, spec, end_edges, rng, growth)
         if got is None:
             continue
         labels, entries, choke_cells, coverage = got
@@ -105,7 +112,7 @@ def procedural(category: str = "standard", size: int = 12, *, rng: np.random.Gen
         if require_bypass and not _connected_without(g, edges, scen.start, scen.goal):
             continue
         meta = {k: scen.meta[k] for k in ("env", "category", "size", "draws", "coverage", "end_edges", "p")}
-        meta["require_bypass"] = bool(require_bypass)
+        meta.update(require_bypass=bool(require_bypass), growth=growth)
         return build_plateau_scenario(labels, entries, chokepoints=edges, p=p, name=scen.name, meta=meta)
     raise BudgetExceeded(f"no {category} map of size {size} met its constraints in {max_draws} draws; "
                          f"raise max_draws")
@@ -121,7 +128,7 @@ def _connected_without(graph, edges, start, goal):
     return bool(np.isin(goal, breadth_first_order(m, start, return_predecessors=False)))
 
 
-def _draw(n, spec, end_edges, rng):
+def _draw(n, spec, end_edges, rng, growth="gap"):
     """One attempt: (labels, entries, chokepoint cell pairs, coverage) or None."""
     k = int(rng.integers(spec["plateaus"][0], spec["plateaus"][1] + 1))
     lo, hi = spec["coverage"]
@@ -142,6 +149,9 @@ def _draw(n, spec, end_edges, rng):
         moves = _legal_moves(labels, rects)
         if not moves:
             break
+        if growth == "gap":
+            gaps = np.array([_gap(labels, rects[j], side, j) for j, side in moves])
+            moves = [mv for mv, gp in zip(moves, gaps) if gp == gaps.min()]
         i, side = moves[rng.integers(len(moves))]
         _grow(labels, rects, i, side)
     coverage = float((labels >= 0).mean())
@@ -180,13 +190,36 @@ def _legal_moves(labels, rects):
     n = labels.shape[0]
     moves = []
     for i, rect in enumerate(rects):
-        near_other = ndimage.binary_dilation((labels >= 0) & (labels != i), _EIGHT)
         r0, c0, r1, c1 = rect
         inside = {"top": r0 - 1 >= 1, "bottom": r1 + 1 <= n - 2, "left": c0 - 1 >= 1, "right": c1 + 1 <= n - 2}
         for side in _SIDES:
-            if inside[side] and not near_other[_new_cells(rect, side)].any():
+            if not inside[side]:
+                continue
+            rs, cs = _new_cells(rect, side)
+            # the new strip and its 8-neighbourhood may hold only ground and plateau i
+            win = labels[max(rs.start - 1, 0):rs.stop + 1, max(cs.start - 1, 0):cs.stop + 1]
+            if not np.any((win >= 0) & (win != i)):
                 moves.append((i, side))
     return moves
+
+
+def _gap(labels, rect, side, i):
+    """Free cells between the row/column a move adds and the next plateau or the outer ring."""
+    n = labels.shape[0]
+    r0, c0, r1, c1 = rect
+    other = (labels >= 0) & (labels != i)
+    if side == "top":
+        lines = [other[r, c0:c1 + 1] for r in range(r0 - 2, 0, -1)]
+    elif side == "bottom":
+        lines = [other[r, c0:c1 + 1] for r in range(r1 + 2, n - 1)]
+    elif side == "left":
+        lines = [other[r0:r1 + 1, c] for c in range(c0 - 2, 0, -1)]
+    else:
+        lines = [other[r0:r1 + 1, c] for c in range(c1 + 2, n - 1)]
+    for d, line in enumerate(lines):
+        if line.any():
+            return d
+    return len(lines)
 
 
 def _grow(labels, rects, i, side):

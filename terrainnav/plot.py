@@ -80,10 +80,8 @@ def _is_geographic(crs) -> bool:
         return False
     try:
         from . import georef
-        fn = getattr(georef, "is_geographic", None)
-        if fn is not None:
-            return bool(fn(crs))
-    except ImportError:
+        return bool(georef.is_geographic(crs))
+    except (ImportError, AttributeError, ValueError):  # a CRS GDAL cannot read: guess from its name
         pass
     s = str(crs).strip().upper()
     return s in {"EPSG:4326", "EPSG:4269", "EPSG:4258", "EPSG:4267", "OGC:CRS84"} or s.startswith(("GEOGCS", "GEOGCRS"))
@@ -269,13 +267,15 @@ def route_reveals(visibility, route, observed=None):
     return out
 
 
-def route_vantage_points(graph, visibility, route, k=3, observed=None, candidates=None):
+def route_vantage_points(graph, visibility, route, k=3, observed=None, candidates=None, min_gap=None):
     """The (at most ``k``) nodes of ``route`` that reveal the most far-off edges first.
 
     Edges incident to a node do not count (every node sees those).  Returns
     ``[(step, node, revealed_edges), ...]`` in walking order; nodes revealing
     nothing beyond their own edges are never vantage points.  ``candidates``
-    (node ids, e.g. ``Mission.vantage_points``) restricts the choice.
+    (node ids, e.g. ``Mission.vantage_points``) restricts the choice.  Two
+    vantage points are at least ``min_gap`` steps apart along the route
+    (default ``max(2, len(route) // 20)``), so they mark different places.
 
     Examples
     --------
@@ -289,9 +289,16 @@ def route_vantage_points(graph, visibility, route, k=3, observed=None, candidate
     reveals = route_reveals(visibility, route, observed)
     far = [np.setdiff1d(r, graph.incident_edges(int(v))).size for v, r in zip(route, reveals)]
     allowed = None if candidates is None else {int(v) for v in candidates}
-    order = sorted((i for i in range(len(route)) if far[i] > 0 and (allowed is None or int(route[i]) in allowed)),
-                   key=lambda i: (-far[i], i))[:k]
-    return [(i, int(route[i]), reveals[i]) for i in sorted(order)]
+    ranked = sorted((i for i in range(len(route)) if far[i] > 0 and (allowed is None or int(route[i]) in allowed)),
+                    key=lambda i: (-far[i], i))
+    gap = max(2, len(route) // 20) if min_gap is None else int(min_gap)
+    chosen = []
+    for i in ranked:
+        if len(chosen) == k:
+            break
+        if all(abs(i - j) >= gap for j in chosen):
+            chosen.append(i)
+    return [(i, int(route[i]), reveals[i]) for i in sorted(chosen)]
 
 
 # -- geometry helpers ----------------------------------------------------------
@@ -405,59 +412,98 @@ def _text_box(t, renderer):
 _DIRECTIONS = ((1, 1), (-1, 1), (1, -1), (-1, -1), (0, 1.3), (0, -1.3), (1.3, 0), (-1.3, 0))
 
 
-def _place_labels(ax, items, avoid_xy=(), avoid_artists=()):
+def _place_labels(ax, items, avoid_xy=(), avoid_artists=(), soft_xy=()):
     """Annotate points without labels overlapping each other, markers or decorations.
 
     ``items``: ``(text, (x, y), edge_colour)``.  Each label tries eight directions
-    at growing distances; a label that fits nowhere is left out (its marker and
-    legend entry remain).  Returns the annotations placed.
+    at growing distances, first keeping clear of the ``soft_xy`` points too (the
+    route), then, if it must, only of the hard obstacles: other labels, the
+    ``avoid_xy`` markers, ``avoid_artists`` and texts already on the axes.  A
+    label that fits nowhere is left out (its marker and legend entry remain).
+    Returns the annotations placed.
     """
-    from matplotlib.transforms import Bbox
-
     fig = ax.figure
     renderer = _renderer(fig)
     ax.apply_aspect()
     px = fig.dpi / 72.0
-    blocked = []
-    if len(avoid_xy):
-        for dx, dy in ax.transData.transform(np.asarray(avoid_xy, dtype=float).reshape(-1, 2)):
-            blocked.append(Bbox.from_bounds(dx - 5 * px, dy - 5 * px, 10 * px, 10 * px))
+
+    def point_boxes(xy):
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if not len(xy):
+            return np.empty((0, 4))
+        d = ax.transData.transform(xy)
+        return np.column_stack([d - 5 * px, d + 5 * px])
+
+    hard = [point_boxes(avoid_xy)]
     if renderer is not None:
-        for art in avoid_artists:
-            blocked.append(art.get_window_extent(renderer))
-        for t in ax.texts:  # contour labels and anything else already written
-            if t.get_text() and t.get_visible():
-                blocked.append(_text_box(t, renderer))
-    frame_box = ax.get_window_extent(renderer) if renderer is not None else None
+        extra = [art.get_window_extent(renderer) for art in avoid_artists]
+        extra += [_text_box(t, renderer) for t in ax.texts if t.get_text() and t.get_visible()]
+        hard.append(np.array([[b.x0, b.y0, b.x1, b.y1] for b in extra]).reshape(-1, 4))
+    hard = np.vstack(hard)
+    soft = point_boxes(soft_xy)
+    frame = ax.get_window_extent(renderer) if renderer is not None else None
+
+    def free(bb, boxes):
+        return not np.any((boxes[:, 0] < bb.x1) & (bb.x0 < boxes[:, 2]) & (boxes[:, 1] < bb.y1) & (bb.y0 < boxes[:, 3]))
+
     placed = []
     for text, (x, y), colour in items:
         done = None
-        for dist in (9, 16, 26, 40):
-            for dx, dy in _DIRECTIONS:
-                ha = "left" if dx > 0 else "right" if dx < 0 else "center"
-                va = "bottom" if dy > 0 else "top" if dy < 0 else "center"
-                ann = ax.annotate(
-                    text, (x, y), xytext=(dx * dist, dy * dist), textcoords="offset points", ha=ha, va=va,
-                    fontsize=9, fontweight="bold", gid=_LABEL_GID, zorder=10, annotation_clip=False,
-                    bbox=dict(boxstyle="round,pad=0.25", fc="white", ec=colour, lw=1.2, alpha=0.92),
-                    arrowprops=None if dist < 20 else dict(arrowstyle="-", lw=0.8, color="#333333",
-                                                           shrinkA=0, shrinkB=4))
-                if renderer is None:
-                    done = ann
+        for strict in (True, False):
+            for dist in (9, 16, 26, 40):
+                for dx, dy in _DIRECTIONS:
+                    ha = "left" if dx > 0 else "right" if dx < 0 else "center"
+                    va = "bottom" if dy > 0 else "top" if dy < 0 else "center"
+                    ann = ax.annotate(
+                        text, (x, y), xytext=(dx * dist, dy * dist), textcoords="offset points", ha=ha, va=va,
+                        fontsize=9, fontweight="bold", gid=_LABEL_GID, zorder=10, annotation_clip=False,
+                        bbox=dict(boxstyle="round,pad=0.25", fc="white", ec=colour, lw=1.2, alpha=0.92),
+                        arrowprops=None if dist < 20 else dict(arrowstyle="-", lw=0.8, color="#333333",
+                                                               shrinkA=0, shrinkB=4))
+                    if renderer is None:
+                        done = ann
+                        break
+                    bb = _text_box(ann, renderer).padded(3 * px)
+                    inside = (bb.x0 >= frame.x0 and bb.x1 <= frame.x1 and bb.y0 >= frame.y0 and bb.y1 <= frame.y1)
+                    if inside and free(bb, hard) and (not strict or free(bb, soft)):
+                        hard = np.vstack([hard, [[bb.x0, bb.y0, bb.x1, bb.y1]]])
+                        done = ann
+                        break
+                    ann.remove()
+                if done is not None:
                     break
-                bb = _text_box(ann, renderer).padded(3 * px)
-                inside = frame_box is None or (bb.x0 >= frame_box.x0 and bb.x1 <= frame_box.x1
-                                               and bb.y0 >= frame_box.y0 and bb.y1 <= frame_box.y1)
-                if inside and not any(bb.overlaps(o) for o in blocked):
-                    blocked.append(bb)
-                    done = ann
-                    break
-                ann.remove()
             if done is not None:
                 break
         if done is not None:
             placed.append(done)
     return placed
+
+
+def _group_replans(ax, labels, radius_pt=14.0):
+    """Merge labels of consecutive replan points that crowd each other into one ("R2–R6")."""
+    out, run = [], []
+
+    def flush():
+        if run:
+            name = run[0][0] if len(run) == 1 else f"{run[0][0]}–{run[-1][0]}"
+            out.append((name, run[0][1], run[0][2]))
+            run.clear()
+
+    ax.apply_aspect()
+    limit = radius_pt * ax.figure.dpi / 72.0
+    for item in labels:
+        if not (item[0].startswith("R") and item[0][1:].isdigit()):
+            flush()
+            out.append(item)
+            continue
+        if run:
+            a = ax.transData.transform([run[0][1]])[0]
+            b = ax.transData.transform([item[1]])[0]
+            if np.hypot(*(a - b)) > limit:
+                flush()
+        run.append(item)
+    flush()
+    return out
 
 
 def _outside_legend(ax, handles, where):
@@ -654,7 +700,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
             handles.append(Patch(facecolor=OKABE_ITO["vermillion"], alpha=0.55, hatch="xxx",
                                  edgecolor=OKABE_ITO["vermillion"], label="blocked"))
 
-    pts = []  # every marker, so labels and decorations keep clear of them
+    pts = []  # route points: labels keep clear of them when they can
+    marks = []  # markers: labels never cover them
     if walked is not None and len(walked):
         x, y = xy(walked)
         ax.plot(x, y, color="black", lw=2.2, solid_capstyle="round", zorder=5,
@@ -680,7 +727,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         ax.scatter(x, y, marker="D", s=38, facecolor="white", edgecolor="black", lw=1.4, zorder=6.5)
         handles.append(Line2D([], [], marker="D", ls="", ms=8, mfc="white", mec="black", mew=1.6,
                               label="replan point"))
-        labels += [(f"R{i + 1}", (a, b), "black") for i, (a, b) in enumerate(zip(x, y))]
+        labels += [(f"R{i + 1}", (a, b), "black") for i, (a, b) in enumerate(zip(x, y))]  # grouped below
     for i, (step, node, edges) in enumerate(vps):
         (x,), (y,) = xy([node])
         c = VANTAGE_COLOURS[i % len(VANTAGE_COLOURS)]
@@ -699,8 +746,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         handles.append(Line2D([], [], marker=marker, ls="", ms=13 if marker == "*" else 10, mfc=colour,
                               mec="black", mew=1.4, label=label.lower()))
         labels.insert(0, (label, (x, y), "black"))
-        pts.append((x, y))
-    pts.extend((a, b) for _, (a, b), _ in labels)
+        marks.append((x, y))
+    marks.extend((a, b) for _, (a, b), _ in labels)
 
     # a margin around the map, so labels of points on its edge fit inside the frame
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
@@ -709,7 +756,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
     ax.set_ylim(y0 - my, y1 + my)
     decorations = []
     if fr.georeferenced:
-        load = _corner_load(ax, np.array(pts) if pts else np.empty((0, 2)))
+        load = _corner_load(ax, np.array(pts + marks) if pts + marks else np.empty((0, 2)))
         bar_loc = min(("lower left", "lower right"), key=lambda k: load[k])
         n_loc = min(("upper right", "upper left"), key=lambda k: load[k])
         decorations.append(_scale_bar(ax, fr, bar_loc))
@@ -732,7 +779,7 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
     ax.set_title(f"{title or name or 'Mission preview'}\n{caption}", fontsize=11)
     if legend and handles:
         _outside_legend(ax, handles, legend)
-    _place_labels(ax, labels, avoid_xy=np.array(pts) if pts else (), avoid_artists=decorations)
+    _place_labels(ax, _group_replans(ax, labels), avoid_xy=marks, avoid_artists=decorations, soft_xy=pts)
     return ax
 
 
@@ -802,7 +849,7 @@ def best_vantage_points(visibility, k=5, graph=None):
     >>> best_vantage_points(vis, k=1, graph=g)
     [(1, 1, 3)]
     """
-    m = visibility.matrix().astype(np.int64)
+    m = visibility.matrix()  # bool CSR; ``m @ int vector`` counts without copying it to ints
     total = np.diff(m.indptr)
     uncovered = np.ones(visibility.n_edges, dtype=np.int64)
     if graph is not None:
@@ -938,7 +985,7 @@ def plot_vantage_points(m, ax=None, *, k=5, legend="right"):
     if legend:
         _outside_legend(ax, handles, legend)
     ax.set_title("Best vantage point" if len(best) == 1 else f"Best {len(best)} vantage points (greedy cover)")
-    _place_labels(ax, labels, avoid_xy=np.array(pts) if pts else ())
+    _place_labels(ax, labels, avoid_xy=pts)
     return ax
 
 

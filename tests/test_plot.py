@@ -315,3 +315,18 @@ def test_preview_command_bad_input_exit_2_and_no_file(scen, tmp_path):
         assert res.exit_code == 2, res.output
         assert match in res.output and len(res.output.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.npz", "novis.npz"]
+
+
+def test_crowded_replan_points_share_one_label(scen):
+    ax = plot.plot_mission(scen, mission=flown(scen, replans=(5, 5, 5, 12)))
+    texts = [t.get_text() for t in ax.texts if t.get_gid() == plot._LABEL_GID]
+    assert "R1–R3" in texts and "R4" in texts and "R1" not in texts
+
+
+def test_route_vantage_points_keep_apart():
+    g = Graph.from_edges(8, [(i, i + 1) for i in range(7)], np.ones(7))  # edge i joins nodes i, i+1
+    far = [[], [5], [4, 6], [], [], [], [], []]  # node 1 reveals 1 far edge first, node 2 two
+    vis = Visibility.from_lists(g, far)
+    route = list(range(8))
+    assert [v for _, v, _ in plot.route_vantage_points(g, vis, route, k=2, min_gap=1)] == [1, 2]
+    assert [v for _, v, _ in plot.route_vantage_points(g, vis, route, k=2, min_gap=2)] == [2]

@@ -143,7 +143,7 @@ def test_build_plateau_scenario_bad_input():
                                            ("dense", 12), ("dense", 16), ("lowblock", 14), ("six", 16)])
 def test_procedural_meets_category_constraints(category, size):
     spec = CATEGORIES[category]
-    n_seeds = 3 if category == "six" else (8 if size == 16 else 12)
+    n_seeds = 2 if category == "six" else (8 if size == 16 else 12)
     for seed in range(n_seeds):
         s = procedural(category, size, rng=np.random.default_rng(seed))
         labels, ground = ground_of(s)

@@ -307,3 +307,39 @@ def test_cli_missing_file_and_bad_out(tmp_path, cli_runner):
     _toy().save(path)
     res = cli_runner.invoke(cli, ["tune-lambda", str(path), "--out", str(f)])
     assert res.exit_code == 2 and "is a file" in res.output
+
+
+# -- --lambda auto in plan and simulate -----------------------------------------------
+def test_plan_and_simulate_lambda_auto(tmp_path, cli_runner):
+    import csv
+
+    from terrainnav.cli.main import cli
+
+    path = tmp_path / "s.json"
+    _toy(0.9).save(path)
+    res = cli_runner.invoke(cli, ["plan", str(path), "--lambda", "auto"])
+    assert res.exit_code == 0, res.output
+    first = res.output.splitlines()[0]
+    assert first.startswith("lambda auto: chose lambda = ") and "realisations" in first
+    res = cli_runner.invoke(cli, ["plan", str(path), "--lambda", "auto", "--json"])
+    d = json.loads(res.output)
+    assert d["agent"] == f"lambda={d['lambda_auto']['chosen_lambda']:g}"
+    out = tmp_path / "t.csv"
+    res = cli_runner.invoke(cli, ["simulate", str(path), "--agents", "sp,lambda=auto", "--trials", "3",
+                                  "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert res.output.startswith("lambda=auto: chose lambda = ")
+    with open(out) as fh:
+        assert {r["agent"] for r in csv.DictReader(fh)} == {"sp", "lambda=auto"}
+    res = cli_runner.invoke(cli, ["plan", str(path), "--lambda", "soon"])
+    assert res.exit_code == 2 and "neither a number nor 'auto'" in res.output
+
+
+def test_auto_seed_is_independent_of_simulate_stream(plateau):
+    from terrainnav.tuning import auto_lambda, auto_seed
+
+    s = plateau.with_probability(0.3)
+    lam, res, msg = auto_lambda(s, seed=4, trials=4, budget=30)
+    assert res.seed == auto_seed(4) != 4 and msg.startswith(f"lambda auto: chose lambda = {lam:g}")
+    with pytest.raises(ValueError, match="needs obstacles"):
+        auto_lambda(envs.plateau_map(n_chokepoints=0))

@@ -19,6 +19,7 @@ import numpy as np
 
 from .options import CLIError, OneLineCommand, goal_opt, handle_errors, json_opt, point_mode_options, seed_opt, start_opt
 from .scenario import build_scenario, load_source, parse_radii
+from .tune_lambda import LAMBDA_OR_AUTO
 
 #: How many vantage points are listed.
 TOP_VANTAGE = 10
@@ -135,8 +136,9 @@ def format_report(rep) -> str:
 @start_opt(required=False)
 @goal_opt(required=False)
 @point_mode_options
-@click.option("--lambda", "lam", type=float, default=3.0, show_default=True,
-              help="Weight of the observation reward (0 = shortest path).")
+@click.option("--lambda", "lam", type=LAMBDA_OR_AUTO, default=3.0, show_default=True,
+              help="Weight of the observation reward (0 = shortest path); 'auto' tunes it first "
+                   "(terrainnav.tuning) on the obstacles and their p.")
 @click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each (maps).")
 @click.option("--auto-obstacles", "auto", type=click.IntRange(min=1), help="K ovals along the shortest path (maps).")
 @click.option("--radii", help="Oval radii A,B in cells for --auto-obstacles.")
@@ -184,8 +186,19 @@ def command(source, start, goal, point_mode, lam, obstacles, auto, radii, p, tru
         from .preview import check_plan_outputs
 
         check_plan_outputs(scenario, **outputs)
+    auto_msg = None
+    if lam == "auto":  # tune lambda first (terrainnav.tuning), then plan with it
+        from ..tuning import auto_lambda
+
+        lam, tuned, auto_msg = auto_lambda(scenario, seed=seed,
+                                       agent_options=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths))
     rep, _plan, _mission = plan_report(scenario, lam, seed=seed, truth_seed=truth_seed,
                                        agent_kw=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths))
+    if auto_msg is not None:
+        rep["lambda_auto"] = {"chosen_lambda": lam, "reason": tuned.reason, "message": auto_msg,
+                              "candidates": tuned.to_dict()["candidates"], "sp": tuned.to_dict()["sp"]}
+        if not as_json:
+            click.echo(auto_msg)
     written = []
     if any(outputs.values()):
         from .preview import write_plan_outputs

@@ -19,7 +19,8 @@ from .options import CLIError, OneLineCommand, handle_errors, jobs_opt, json_opt
 @click.command("simulate", cls=OneLineCommand)
 @click.argument("scenario_file", metavar="SCENARIO.json", type=click.Path(dir_okay=False))
 @click.option("--agents", default="sp,lambda=3", show_default=True,
-              help="Comma-separated agents: sp, lambda=L (options after colons, e.g. lambda=3:preset=code), rpp.")
+              help="Comma-separated agents: sp, lambda=L (options after colons, e.g. lambda=3:preset=code), rpp; "
+                   "lambda=auto tunes L first (terrainnav.tuning).")
 @click.option("--trials", type=click.IntRange(min=1), help="Number of trials (default: all --realizations).")
 @seed_opt
 @click.option("--realizations", type=click.Path(dir_okay=False),
@@ -45,6 +46,12 @@ def command(scenario_file, agents, trials, seed, realizations, jobs, max_steps, 
         raise CLIError("give --trials N (or --realizations FILE)")
     if progress is None:
         progress = sys.stderr.isatty()
+    if any(sp.split(":", 1)[0].strip().lower() in ("lambda=auto", "lam=auto") for sp in specs):
+        from ..tuning import resolve_auto_specs  # lambda=auto: tuned on an independent stream, CSV name kept
+
+        specs, notes = resolve_auto_specs(s, specs, seed=seed)
+        for note in notes:
+            click.echo(note, err=as_json)
     rows = simulate(s, specs, trials=trials, seed=seed, realizations=reals, jobs=jobs, progress=progress,
                     max_steps=max_steps)
     write_trials_csv(rows, output)

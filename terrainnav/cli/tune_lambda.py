@@ -18,6 +18,26 @@ from .options import CLIError, OneLineCommand, goal_opt, handle_errors, json_opt
     start_opt
 
 
+class LambdaOrAuto(click.ParamType):
+    """A λ value or ``auto`` (for ``plan --lambda``): a float, or the string ``"auto"``."""
+
+    name = "L|auto"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        text = str(value).strip()
+        if text.lower() == "auto":
+            return "auto"
+        try:
+            return float(text)
+        except ValueError:
+            self.fail(f"{value!r} is neither a number nor 'auto'", param, ctx)
+
+
+LAMBDA_OR_AUTO = LambdaOrAuto()
+
+
 def parse_lambdas(text) -> list:
     """``"0,1,3"`` -> ``[0.0, 1.0, 3.0]`` (each a finite number >= 0).
 

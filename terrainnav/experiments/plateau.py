@@ -22,13 +22,19 @@ def rpp_available() -> bool:
 
 
 def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, preset="paper",
-        trials=None, p=0.5, n_chokepoints=None, chunk=16, **options) -> dict:
-    """Run Table I into ``out_dir``; returns the ``run.json`` dict."""
+        trials=None, p=0.5, n_chokepoints=None, chunk=16, agents=None, **options) -> dict:
+    """Run Table I into ``out_dir``; returns the ``run.json`` dict.
+
+    RPP does not read the method preset, so under ``preset="code"`` it is not
+    run again unless ``agents`` names it (its row says so).
+    """
     clock = C.Clock()
     out = C.prepare_out_dir(out_dir)
     trials = (6 if quick else 128) if trials is None else int(trials)
     n_chokepoints = (6 if quick else 18) if n_chokepoints is None else int(n_chokepoints)
-    agents = [a for a in AGENTS if a != "rpp" or rpp_available()]
+    if agents is None:
+        agents = [a for a in AGENTS if a != "rpp" or (rpp_available() and preset == "paper")]
+    agents = list(agents)
     spec = ("plateau", {"p": float(p), "n_chokepoints": n_chokepoints})
     scenario = C.build_scenario(*spec)
     real = C.draw_realizations(scenario, trials, seed, 0)
@@ -48,7 +54,9 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
         pm, ps, pt = PAPER[agent]
         row = {"agent": agent, "label": LABELS[agent], "paper_mean": pm, "paper_std": ps, "paper_ms": pt}
         if s is None:
-            row["note"] = "not run: terrainnav.planning.rpp is not installed"
+            row["note"] = ("not run: terrainnav.planning.rpp is not installed" if not rpp_available() else
+                           "not run: RPP does not depend on the preset (see the paper-preset run)"
+                           if preset != "paper" else "not run")
         else:
             row.update(mean=s["mean"], std=s["std"], runtime_ms=s["plan_ms"], n_runs=s["n_runs"],
                        n_trials=s["n_trials"], n_disconnected=s["n_disconnected"], n_failed=s["n_failed"])

@@ -330,3 +330,28 @@ def test_route_vantage_points_keep_apart():
     route = list(range(8))
     assert [v for _, v, _ in plot.route_vantage_points(g, vis, route, k=2, min_gap=1)] == [1, 2]
     assert [v for _, v, _ in plot.route_vantage_points(g, vis, route, k=2, min_gap=2)] == [2]
+
+
+def test_mission_preview_prints_on_a4_at_full_size(scen, tmp_path):
+    from PIL import Image
+
+    ax = plot.plot_mission(scen, mission=flown(scen), blocked=[0])
+    out = plot.save_preview(tmp_path / "m.png", ax)
+    with Image.open(out) as im:
+        (w, h), (dpi, _) = im.size, im.info["dpi"]
+    assert w >= 1000 and dpi >= 149.5
+    assert w / dpi <= 11.69 and h / dpi <= 8.27  # A4 landscape, so no text is shrunk when printed
+    sizes = [t.get_fontsize() for t in ax.figure.findobj(matplotlib.text.Text) if t.get_text()]
+    assert min(sizes) >= 7
+
+
+def test_categorical_colours_are_okabe_ito(scen):
+    from matplotlib.collections import PathCollection
+    from matplotlib.colors import to_hex
+
+    ax = plot.plot_mission(scen, mission=flown(scen), blocked=[0])
+    allowed = {c.lower() for c in plot.OKABE_ITO.values()} | {"#ffffff"}
+    used = {to_hex(c) for col in ax.collections if isinstance(col, PathCollection) for c in col.get_facecolors()}
+    used |= {to_hex(line.get_color()) for line in ax.lines}
+    used |= {to_hex(p.get_edgecolor()) for p in ax.patches if isinstance(p, Polygon)}
+    assert used and used <= allowed, used - allowed

@@ -846,10 +846,14 @@ def format_looking(rep: dict) -> list:
     t = rep.get("tuned")
     if t:
         lo, hi = t["ci95"]
-        verdict = ("yes" if lo is not None and lo > 0 else "no clear gain" if hi is not None and hi >= 0 else "no")
-        lines.append(f"  tuner: best lambda = {t['best_lambda']:g} saves {t['gain']:.3g} (95 % CI {lo:.3g} .. "
-                     f"{hi:.3g}) over SP's {t['sp_mean']:.4g}, {t['trials']} realisations -> {verdict}"
-                     + (" (budget hit)" if t["budget_hit"] else ""))
+        extra = " (budget hit)" if t["budget_hit"] else ""
+        if t["best_lambda"] == 0:
+            lines.append(f"  tuner: no lambda > 0 beats SP ({t['sp_mean']:.4g}) over {t['trials']} realisations "
+                         f"-> no{extra}")
+        else:
+            verdict = "yes" if lo is not None and lo > 0 else "no clear gain"
+            lines.append(f"  tuner: best lambda = {t['best_lambda']:g} saves {t['gain']:.3g} (95 % CI {lo:.3g} .. "
+                         f"{hi:.3g}) over SP's {t['sp_mean']:.4g}, {t['trials']} realisations -> {verdict}{extra}")
     return lines
 
 

@@ -343,3 +343,37 @@ def test_auto_seed_is_independent_of_simulate_stream(plateau):
     assert res.seed == auto_seed(4) != 4 and msg.startswith(f"lambda auto: chose lambda = {lam:g}")
     with pytest.raises(ValueError, match="needs obstacles"):
         auto_lambda(envs.plateau_map(n_chokepoints=0))
+
+
+# -- "does this map reward looking?" in info / preview -------------------------------------
+@pytest.fixture(scope="module")
+def small_map(tmp_path_factory):
+    from terrainnav.graph import grid_graph
+    from terrainnav.visibility import build
+
+    yy, xx = np.mgrid[0:20, 0:20]
+    z = 3 * np.exp(-((yy - 6) ** 2 + (xx - 13) ** 2) / 10.0) + 2 * np.exp(-((yy - 14) ** 2 + (xx - 5) ** 2) / 8.0)
+    t = Terrain.from_array(z, height_range=(0, 10))
+    g = grid_graph(t, 4)
+    path = tmp_path_factory.mktemp("map") / "m.npz"
+    save_map(Map(t, g, build(t, g, model="gate", max_range=10)), path)
+    return path
+
+
+def test_info_and_preview_looking(small_map, tmp_path, cli_runner):
+    from terrainnav.cli.main import cli
+
+    res = cli_runner.invoke(cli, ["info", str(small_map), "--looking", "--looking-trials", "4"])
+    assert res.exit_code == 0, res.output
+    assert "does this map reward looking?" in res.output and "tuner:" in res.output
+    res = cli_runner.invoke(cli, ["info", str(small_map), "--json", "--looking", "--no-tune"])
+    d = json.loads(res.output)["looking"]
+    assert d["tuned"] is None and d["predicted"]["gain"] >= 0 and d["obstacles"] >= 1
+    plain = cli_runner.invoke(cli, ["info", str(small_map)])
+    assert "reward looking" not in plain.output
+    res = cli_runner.invoke(cli, ["preview", str(small_map), "-o", str(tmp_path / "v.png"), "--looking",
+                                  "--no-tune", "--start", "0,0", "--goal", "19,19"])
+    assert res.exit_code == 0, res.output
+    assert "predicted gain of looking" in res.output
+    res = cli_runner.invoke(cli, ["info", str(small_map), "--looking", "--start", "99,0"])
+    assert res.exit_code == 2 and "off the map" in res.output

@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from .options import OneLineCommand, handle_errors, json_opt
+from .tune_lambda import looking_options
 
 #: How many vantage points ``info`` lists.
 TOP_VANTAGE = 10
@@ -130,10 +131,20 @@ def format_summary(s: dict) -> str:
 @click.command("info", cls=OneLineCommand)
 @click.argument("map_file", metavar="MAP.npz")
 @json_opt
+@looking_options
 @handle_errors
-def command(map_file, as_json):
+def command(map_file, as_json, looking=None):
     """Summarise a map file: grid, graph, costs, georeferencing, visibility."""
     from ..map import load_map
 
-    s = map_summary(load_map(map_file), map_file)
-    click.echo(json.dumps(s, indent=2) if as_json else format_summary(s))
+    m = load_map(map_file)
+    s = map_summary(m, map_file)
+    if looking is not None:  # --looking: does this map reward looking? (terrainnav.tuning)
+        from ..tuning import format_looking
+        from .tune_lambda import looking_for_map
+
+        s["looking"] = looking_for_map(m, **looking)
+    text = None if as_json else format_summary(s)
+    if looking is not None and not as_json:
+        text += "\n" + "\n".join(format_looking(s["looking"]))
+    click.echo(json.dumps(s, indent=2) if as_json else text)

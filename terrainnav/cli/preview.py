@@ -12,6 +12,7 @@ import json
 import click
 
 from .options import OneLineCommand, handle_errors, json_opt
+from .tune_lambda import looking_options
 
 
 @click.command(cls=OneLineCommand)
@@ -21,8 +22,9 @@ from .options import OneLineCommand, handle_errors, json_opt
 @click.option("--top", "k", type=click.IntRange(1, 12), default=5, show_default=True,
               help="How many vantage points to pick.")
 @json_opt
+@looking_options
 @handle_errors
-def command(map_path, output, k, as_json):
+def command(map_path, output, k, as_json, looking=None):
     """Visibility summary of MAP.npz, with no route: edges seen per node, best
     vantage points and the cost surface."""
     from pathlib import Path
@@ -41,6 +43,10 @@ def command(map_path, output, k, as_json):
     finally:
         plot.close(axes[0])
     _add_places(m, stats)
+    if looking is not None:  # --looking: does this map reward looking? (terrainnav.tuning)
+        from .tune_lambda import looking_for_map
+
+        stats["looking"] = looking_for_map(m, **looking)
     if as_json:
         click.echo(json.dumps({"map": str(map_path), "image": str(output), **stats}, indent=1))
         return
@@ -54,6 +60,11 @@ def command(map_path, output, k, as_json):
         if p.get("lon") is not None:
             where += f", lon {p['lon']:.6f}, lat {p['lat']:.6f}"
         click.echo(f"  V{i + 1}: node {p['node']} ({where}) sees {p['sees']} edges, {p['new']} new")
+    if looking is not None:
+        from ..tuning import format_looking
+
+        for line in format_looking(stats["looking"]):
+            click.echo(line)
 
 
 def _add_places(m, stats):

@@ -81,6 +81,68 @@ def load_source(path, start=None, goal=None, point_mode="rowcol", p=0.5, seed=0)
     return Scenario.load(path)
 
 
+# -- "does this map reward looking?" for info / preview ------------------------------
+_LOOK = ("looking", "looking_start", "looking_goal", "looking_point_mode", "looking_p", "looking_trials",
+         "looking_budget", "looking_tune", "looking_seed")
+
+
+def looking_options(fn):
+    """Add ``--looking`` and its options to a command taking MAP.npz; the command
+    receives one keyword ``looking`` (a dict of them, or None without ``--looking``)."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        opts = {k: kwargs.pop(k) for k in _LOOK}
+        look = None
+        if opts.pop("looking"):
+            look = {k[len("looking_"):]: v for k, v in opts.items()}
+        return fn(*args, looking=look, **kwargs)
+
+    opts = [
+        click.option("--looking", is_flag=True,
+                     help="Also say whether this map rewards looking: the map-only predicted gain and the "
+                          "tuner's measured gain of the best lambda over SP (terrainnav.tuning), for a trip "
+                          "--start -> --goal past three automatic oval obstacles."),
+        click.option("--start", "looking_start", default="top-right", show_default=True, metavar="POINT",
+                     help="With --looking: start point (row,col, corner name, node:N; see plan)."),
+        click.option("--goal", "looking_goal", default="bottom-left", show_default=True, metavar="POINT",
+                     help="With --looking: goal point."),
+        click.option("--lonlat", "looking_point_mode", flag_value="lonlat", help="With --looking: points are lon,lat."),
+        click.option("--xy", "looking_point_mode", flag_value="xy", help="With --looking: points are map x,y."),
+        click.option("--rowcol", "looking_point_mode", flag_value="rowcol", default=True, hidden=True),
+        click.option("--p-estimate", "looking_p", type=click.FloatRange(0, 1), default=0.5, show_default=True,
+                     help="With --looking: blockage probability of each obstacle."),
+        click.option("--looking-trials", "looking_trials", type=click.IntRange(min=2), default=16,
+                     show_default=True, help="With --looking: realisations per finalist lambda."),
+        click.option("--looking-budget", "looking_budget", type=click.FloatRange(min=0, min_open=True),
+                     default=30.0, show_default=True, help="With --looking: seconds for the tuner."),
+        click.option("--tune/--no-tune", "looking_tune", default=True, show_default=True,
+                     help="With --looking: run the tuner (--no-tune: the map-only prediction alone)."),
+        click.option("--looking-seed", "looking_seed", type=int, default=0, show_default=True,
+                     help="With --looking: seed of the obstacles' placement and the tuner."),
+    ]
+    for o in reversed(opts):
+        wrapper = o(wrapper)
+    return wrapper
+
+
+def looking_for_map(m, *, start="top-right", goal="bottom-left", point_mode="rowcol", p=0.5, trials=16,
+                    budget=30.0, tune=True, seed=0) -> dict:
+    """``tuning.looking_report`` for a Map, with start/goal points and automatic ovals."""
+    from ..tuning import looking_report, scenario_from_map
+    from .options import resolve_point
+
+    s = resolve_point(m, None, start, point_mode or "rowcol", name="--start")
+    g = resolve_point(m, None, goal, point_mode or "rowcol", name="--goal")
+    if s == g:
+        raise ValueError(f"--start and --goal are the same node ({s})")
+    scenario = scenario_from_map(m, s, g, p=p, seed=seed)
+    rep = looking_report(scenario, p=p, tune=tune, trials=trials, budget=budget, seed=seed)
+    rep.update(start=s, goal=g, p_estimate=p, obstacles=scenario.n_obstacles)
+    return rep
+
+
 def write_outputs(result, out_dir) -> tuple:
     """``DIR/tuning.json`` and ``DIR/tuning.png``, each written atomically."""
     from .. import plot

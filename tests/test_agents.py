@@ -134,3 +134,12 @@ def test_make_agent(toy):
             make_agent(bad, toy)
     with pytest.raises(ValueError, match="listed twice"):
         parse_agents("sp,sp")
+
+
+def test_rpp_through_make_agent_flies_a_mission(toy):
+    agent = make_agent("rpp", toy)
+    assert agent.name == "rpp"
+    m = run_mission(toy, [0], agent, np.random.default_rng(0))
+    assert m.reached and m.cost >= m.true_cost
+    with pytest.raises(ValueError, match="needs the scenario"):
+        make_agent("rpp")

@@ -135,3 +135,15 @@ def test_simulate_bad_input(cli_runner, map_file, tmp_path, args, match):
     assert not out.exists()
     r = cli_runner.invoke(cli, ["simulate", str(tmp_path / "none.json"), "--trials", "1", "--out", str(out)])
     assert r.exit_code == 2 and "none.json" in r.stderr
+
+
+def test_plan_unreachable_goal_is_one_clear_line(cli_runner, tmp_path):
+    z = np.add.outer(np.arange(4.0), np.arange(6.0))
+    z[:, 3] = np.nan  # a nodata wall splits the map
+    t = Terrain.from_array(z, height_range=(0, 10))
+    g = grid_graph(t, 4)
+    p = tmp_path / "split.npz"
+    save_map(Map(t, g, Visibility.incident_only(g)), p)
+    r = cli_runner.invoke(cli, ["plan", str(p), "--start", "0,0", "--goal", "3,5"])
+    assert r.exit_code == 2 and "cannot be reached" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -920,16 +920,18 @@ def _map_parts(m):
 
 def plot_visibility_counts(m, ax=None, *, cmap="viridis"):
     """Edges each node sees beyond its own (``vis(v)`` minus incident edges), as a map."""
-    from matplotlib.colors import LogNorm, Normalize
+    from matplotlib.colors import Normalize, SymLogNorm
 
     terrain, graph, vis, fr = _map_parts(m)
     ax = _new_ax(ax)
     far = vis.counts() - np.diff(graph.indptr)
     grid = _node_grid(graph, far, fr.shape)
     hi = max(float(np.nanmax(grid)), 1.0)
-    norm = LogNorm(1, hi) if hi >= 30 else Normalize(0, hi)
-    im = ax.imshow(np.where(grid > 0, grid, np.nan) if isinstance(norm, LogNorm) else grid, extent=fr.extent,
-                   origin="upper", interpolation="nearest", cmap=cmap, norm=norm, zorder=0)
+    # a wide range reads on a log scale; SymLogNorm keeps the nodes that see nothing far (0)
+    norm = SymLogNorm(linthresh=1.0, linscale=0.5, vmin=0, vmax=hi, base=10) if hi >= 200 else Normalize(0, hi)
+    im = ax.imshow(grid, extent=fr.extent, origin="upper", interpolation="nearest", cmap=cmap, norm=norm, zorder=0)
+    if np.isnan(grid).any():
+        ax.set_facecolor("#bdbdbd")  # cells without a node (nodata)
     ax.figure.colorbar(im, ax=ax, shrink=0.8, label="edges seen (beyond own)")
     _terrain_lines(ax, terrain, fr)
     _dress(ax, fr)
@@ -1046,6 +1048,10 @@ def plot_visibility_summary(m, ax=None, *, k=5, title=None):
     h = axes[1]
     h.hist(far, bins=min(60, max(10, int(np.sqrt(len(far))))), color=OKABE_ITO["blue"], edgecolor="white")
     h.set_yscale("log")
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    h.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}"))
+    h.yaxis.set_minor_formatter(NullFormatter())
     for val, lab, ls in ((stats["far_median"], "median", "--"), (stats["far_p99"], "best 1%", ":")):
         h.axvline(val, color=OKABE_ITO["vermillion"], ls=ls, lw=1.6, label=f"{lab}: {val:,.0f}")
     h.set_xlabel("edges seen beyond own (per node)")

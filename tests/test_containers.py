@@ -52,3 +52,16 @@ def test_atomic_open_leaves_nothing_on_error(tmp_path):
             fh.write("partial")
             raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_output_gets_umask_permissions(tmp_path):
+    import os
+
+    target = tmp_path / "shared.txt"
+    umask = os.umask(0o022)
+    try:
+        with atomic_open(target) as fh:
+            fh.write("x")
+    finally:
+        os.umask(umask)
+    assert (target.stat().st_mode & 0o777) == 0o644

@@ -150,7 +150,9 @@ EARTH_RADIUS = 6371008.8
 TOLERANCE = 1e-9
 #: ``build`` switches to on-demand rows when the full matrix would need more.
 DEFAULT_MAX_BYTES = 1 << 30
-_BUF_BYTES = 64 << 20
+_BUF_BYTES = 128 << 20
+#: A single ``los`` viewshed over at least this many cells shares its rows among threads.
+_PARALLEL_CELLS = 4096
 #: ``los`` builds of grids whose (cells x cells) pair matrix fits in this use :func:`los_pairs`.
 _PAIRS_BYTES = 256 << 20
 
@@ -220,7 +222,7 @@ def _window_half(range_, rs):
 
 def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_height=0.0,
              max_range=None, cell_size=(1.0, 1.0), curvature=False, refraction=0.13, valid=None,
-             range_units="cells"):
+             range_units="cells", method="exact"):
     """Cells visible from the cell ``(row, col)``.
 
     Parameters
@@ -254,6 +256,13 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
     valid : array_like of bool, shape (H, W), optional
         False marks nodata (heights there are ignored).
     range_units : {"cells", "m"}
+    method : {"exact", "sweep"}
+        ``los`` only.  ``"exact"`` (default) tests every cell's own sight
+        line.  ``"sweep"`` is Franklin & Ray's R2: one ray to each border
+        cell, every cell judged by the ray passing nearest its centre --
+        O(cells) and much faster on large grids, but an approximation
+        (docs/visibility.md gives its agreement with ``"exact"``).
+        :func:`build` always uses the exact kernels.
 
     Returns
     -------
@@ -278,9 +287,13 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
            [1, 1, 1, 0, 0]])
     """
     from ._kernels.gate import gate_window
-    from ._kernels.los import los_window
+    from ._kernels.los import los_sweep, los_window, los_window_parallel
 
     _check_model(model)
+    if method not in ("exact", "sweep"):
+        raise ValueError(f"unknown method {method!r}; choose 'exact' or 'sweep'")
+    if method == "sweep" and model != "los":
+        raise ValueError("method='sweep' applies to model 'los' only (gate is exact and fast)")
     oh = check_finite_nonneg(observer_height, "observer_height")
     th = check_finite_nonneg(target_height, "target_height")
     range_ = _check_range(max_range, range_units)
@@ -304,8 +317,11 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
     range2 = range_ * range_
     if model == "los":
         kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
-        los_window(h, r0, c0, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2, range2,
-                   rlo, clo, win)
+        if method == "sweep":
+            kernel = los_sweep
+        else:
+            kernel = los_window_parallel if win.size >= _PARALLEL_CELLS else los_window
+        kernel(h, r0, c0, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2, range2, rlo, clo, win)
     else:
         gate_window(h, r0, c0, h[r0, c0] + oh + tol, rs[0] ** 2, rs[1] ** 2, range2, rlo, clo, win)
     out = np.zeros((H, W), dtype=bool)
@@ -324,6 +340,17 @@ def _check_observer(h, row, col):
     if np.isnan(h[r0, c0]):
         raise ValueError(f"observer (row {r0}, col {c0}) is on a nodata cell")
     return r0, c0
+
+
+def _flatten(buf, counts):
+    """The rows ``buf[b, :counts[b]]`` one after another (int64)."""
+    from ._kernels import compact_rows
+
+    offsets = np.zeros(len(counts), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    out = np.empty(int(counts.sum()), dtype=np.int64)
+    compact_rows(buf, counts, offsets, out)
+    return out
 
 
 def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, target_height=0.0,
@@ -416,7 +443,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         """(counts, flat ids) of the observers ``obs`` (node ids), one parallel call."""
         obs = np.asarray(obs, dtype=np.int64)
         counts = np.zeros(len(obs), dtype=np.int64)
-        buf = np.empty((len(obs), cap), dtype=np.int64)
+        buf = np.empty((len(obs), cap), dtype=buf_dtype)
         orr, occ = np.ascontiguousarray(rc[obs, 0]), np.ascontiguousarray(rc[obs, 1])
         if model == "los":
             klos.los_block(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
@@ -424,13 +451,13 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         else:
             kgate.gate_block(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c,
                              node_of_cell, rc, indptr, indices, edge_id, counts, buf)
-        keep = np.arange(cap)[None, :] < counts[:, None]
-        return counts, buf[keep]
+        return counts, _flatten(buf, counts)
 
     max_deg = int(np.diff(indptr).max()) if n else 0
     cells = min(H, 2 * half_r + 1) * min(W, 2 * half_c + 1)
     cap = max(1, min(e + max_deg, max_deg * (cells + 1)))
-    bsize = int(max(1, min(4096, _BUF_BYTES // (8 * cap), n)))
+    buf_dtype = np.int32 if e < 2**31 else np.int64
+    bsize = int(max(1, min(_BUF_BYTES // (np.dtype(buf_dtype).itemsize * cap), n)))
 
     if lazy is None:
         sample = np.unique(np.linspace(0, n - 1, min(n, 64)).astype(np.int64))
@@ -454,10 +481,9 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         def block(obs):  # noqa: F811 - the same rows, read from the pair matrix
             obs = np.asarray(obs, dtype=np.int64)
             counts = np.zeros(len(obs), dtype=np.int64)
-            buf = np.empty((len(obs), cap), dtype=np.int64)
+            buf = np.empty((len(obs), cap), dtype=buf_dtype)
             klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
-            keep = np.arange(cap)[None, :] < counts[:, None]
-            return counts, buf[keep]
+            return counts, _flatten(buf, counts)
 
     starts = range(0, n, bsize)
     bar = None

@@ -302,3 +302,47 @@ def test_build_bad_inputs():
         build(t, g, observer_height=-3)
     with pytest.raises(ValueError, match="lazy must be True, False or None"):
         build(t, g, lazy="yes")
+
+
+# -- the approximate R2 sweep (viewshed(method="sweep")) -------------------------
+
+@pytest.mark.parametrize("where", [(0, 0), (4, 6), (8, 10), (0, 9)])
+def test_sweep_is_exact_on_simple_terrain(where):
+    r, c = np.indices((9, 11))
+    terrains = {"flat": np.zeros((9, 11)), "cone": 20.0 - np.hypot(r - 4, c - 6)}
+    for name, z in terrains.items():
+        if name == "cone" and where != (4, 6):
+            continue
+        exact = viewshed(z, *where)
+        np.testing.assert_array_equal(viewshed(z, *where, method="sweep"), exact, err_msg=name)
+        np.testing.assert_array_equal(viewshed(z, *where, method="sweep", max_range=3.5),
+                                      viewshed(z, *where, max_range=3.5), err_msg=name)
+
+
+def test_sweep_wall():
+    # in front of the wall and behind it the sweep is right; on the wall face it may
+    # differ: a nearby ray can cross the wall line before reaching a wall cell's centre
+    z = np.zeros((9, 11))
+    z[:, 8] = 30.0
+    for where in [(4, 6), (0, 0), (8, 3)]:
+        v = viewshed(z, *where, method="sweep")
+        assert v[:, :8].all() and not v[:, 9:].any()
+
+
+def test_sweep_mostly_agrees_with_exact_on_rough_terrain():
+    rng = np.random.default_rng(3)
+    z = np.cumsum(np.cumsum(rng.normal(0, 1, (60, 70)), axis=0), axis=1) * 0.1
+    agree, iou = [], []
+    for r0, c0 in zip(rng.integers(0, 60, 8), rng.integers(0, 70, 8)):
+        a = viewshed(z, r0, c0, observer_height=1.0)
+        b = viewshed(z, r0, c0, observer_height=1.0, method="sweep")
+        agree.append((a == b).mean())
+        iou.append((a & b).sum() / (a | b).sum())
+    assert np.mean(agree) > 0.97 and np.mean(iou) > 0.8
+
+
+def test_sweep_bad_arguments():
+    with pytest.raises(ValueError, match="unknown method 'fast'"):
+        viewshed(np.zeros((3, 3)), 0, 0, method="fast")
+    with pytest.raises(ValueError, match="method='sweep' applies to model 'los' only"):
+        viewshed(np.zeros((3, 3)), 0, 0, model="gate", method="sweep")

@@ -14,7 +14,7 @@ Shared by the visibility kernels (``los.py``, ``gate.py``):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True, nogil=True)
@@ -86,3 +86,12 @@ def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge
             row[m] = row[i]
             m += 1
     return m
+
+
+@njit(cache=True, parallel=True)
+def compact_rows(buf, counts, offsets, out):
+    """Copy ``buf[b, :counts[b]]`` to ``out[offsets[b]:]`` for every row ``b``."""
+    for b in prange(len(counts)):
+        o = offsets[b]
+        for i in range(counts[b]):
+            out[o + i] = buf[b, i]

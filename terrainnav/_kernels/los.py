@@ -145,6 +145,31 @@ def los_target(h, r0, c0, r1, c1, ze, zt, tol, kcurv, d2m, hint, pos):
 
 
 @njit(cache=True, nogil=True)
+def _los_window_row(h, r0, c0, ze, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out, i,
+                    hint, pos):
+    """Row ``i`` of the window ``out`` (see :func:`los_window`)."""
+    ww = out.shape[1]
+    r1 = rlo + i
+    dr = r1 - r0
+    for j in range(ww):
+        c1 = clo + j
+        dc = c1 - c0
+        z1 = h[r1, c1]
+        if z1 != z1:  # nodata is never visible
+            out[i, j] = False
+            continue
+        if abs(dr) <= 1 and abs(dc) <= 1:
+            out[i, j] = True
+            continue
+        if dr * dr * rsr2 + dc * dc * rsc2 > range2:
+            out[i, j] = False
+            continue
+        d2m = dr * dr * csr2 + dc * dc * csc2
+        zt = z1 + th - kcurv * d2m
+        out[i, j] = los_target(h, r0, c0, r1, c1, ze, zt, tol, kcurv, d2m, hint, pos)
+
+
+@njit(cache=True, nogil=True)
 def los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out):
     """Viewshed of ``(r0, c0)`` over the window ``out`` (cells ``rlo.., clo..``).
 
@@ -153,29 +178,160 @@ def los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rl
     Targets are visited in raster order so consecutive ones are neighbours
     and the blocking-point hint of one usually settles the next.
     """
-    wh, ww = out.shape
     ze = h[r0, c0] + oh
     hint = np.zeros(3)
     pos = np.zeros(3)
+    for i in range(out.shape[0]):
+        _los_window_row(h, r0, c0, ze, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out, i,
+                        hint, pos)
+
+
+@njit(cache=True, parallel=True)
+def los_window_parallel(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out):
+    """:func:`los_window` with the rows shared among threads (one observer, same answer)."""
+    ze = h[r0, c0] + oh
+    for i in prange(out.shape[0]):
+        hint = np.zeros(3)
+        pos = np.zeros(3)
+        _los_window_row(h, r0, c0, ze, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out, i,
+                        hint, pos)
+
+
+@njit(cache=True, nogil=True)
+def _sweep_ray(h, r0, c0, dr, dc, ze, tol, kcurv, csr, csc, rlo, clo, out, err, inv, st):
+    """One R2 ray from the observer towards the window-border cell ``(r0+dr, c0+dc)``.
+
+    Walks the ray's row- and column-line crossings in order of distance,
+    keeping the steepest terrain slope seen so far; at each major line the
+    cell nearest the ray is decided against it, unless a ray passing nearer
+    to that cell's centre has decided it already (``err``).  Slopes are per
+    unit of major-axis position (``L`` metres each), so the walk needs no
+    square root; ``inv[k] = 1/k``.
+    """
+    adr = abs(dr)
+    adc = abs(dc)
+    sr = 1 if dr > 0 else -1
+    sc = 1 if dc > 0 else -1
+    rows_major = adr >= adc
+    amaj = adr if rows_major else adc
+    amin = adc if rows_major else adr
+    slope = amin / amaj
+    if rows_major:
+        L2 = csr * csr + (slope * csc) ** 2
+    else:
+        L2 = csc * csc + (slope * csr) ** 2
+    L = L2 ** 0.5
+    kc = kcurv * L2
+    smax = -np.inf
+    for k in range(1, amaj + 1):
+        y = k * slope  # minor position of the ray on major line k
+        m = int(y + 0.5)
+        e = abs(y - m)
+        if rows_major:
+            tr = r0 + sr * k
+            tc = c0 + sc * m
+        else:
+            tr = r0 + sr * m
+            tc = c0 + sc * k
+        i = tr - rlo
+        j = tc - clo
+        # the target is the cell centre, with its own slope st (per metre)
+        closer = e < err[i, j]
+        err[i, j] = min(e, err[i, j])
+        seen = not smax > st[i, j] * L
+        out[i, j] = seen if closer else out[i, j]
+        if k == amaj:
+            break
+        # the major-line crossing at k ...
+        q = int(y)
+        f = y - q
+        if rows_major:
+            a = h[tr, c0 + sc * q]
+            z = a if f == 0.0 else a + f * (h[tr, c0 + sc * (q + 1)] - a)
+        else:
+            a = h[r0 + sr * q, tc]
+            z = a if f == 0.0 else a + f * (h[r0 + sr * (q + 1), tc] - a)
+        s_ = (z - kc * k * k - ze - tol) * inv[k]
+        if s_ > smax:
+            smax = s_
+        # ... then the minor line crossed before k + 1, if any
+        y2 = (k + 1) * slope
+        mline = int(y2)
+        if mline > q and mline != y2:
+            x = mline / slope
+            xi = int(x)
+            g = x - xi
+            if rows_major:
+                rr = r0 + sr * xi
+                cc = c0 + sc * mline
+                a = h[rr, cc]
+                z = a + g * (h[rr + sr, cc] - a)
+            else:
+                rr = r0 + sr * mline
+                cc = c0 + sc * xi
+                a = h[rr, cc]
+                z = a + g * (h[rr, cc + sc] - a)
+            s_ = (z - kc * x * x - ze - tol) / x
+            if s_ > smax:
+                smax = s_
+
+
+@njit(cache=True, nogil=True)
+def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out):
+    """*Approximate* ``los`` viewshed in O(cells): Franklin & Ray's R2 sweep.
+
+    One ray to every border cell of the window; each cell takes the verdict
+    of the ray passing nearest its centre, judged against the terrain that
+    ray crossed (same sampling rule as :func:`los_target`, but along the
+    nearby ray, not the cell's own sight line).  Fast; not exact.
+    """
+    wh, ww = out.shape
+    out[:, :] = False
+    err = np.full((wh, ww), np.float32(1.0))
+    inv = np.empty(max(wh, ww) + 1)
+    inv[0] = 0.0
+    for k in range(1, len(inv)):
+        inv[k] = 1.0 / k
+    ze = h[r0, c0] + oh
+    csr = csr2 ** 0.5
+    csc = csc2 ** 0.5
+    # every cell's own sight-line slope (metres up per metre out); NaN for nodata
+    st = np.empty((wh, ww))
     for i in range(wh):
-        r1 = rlo + i
-        dr = r1 - r0
+        dr = rlo + i - r0
         for j in range(ww):
-            c1 = clo + j
-            dc = c1 - c0
-            z1 = h[r1, c1]
-            if z1 != z1:  # nodata is never visible
+            dc = clo + j - c0
+            d2 = dr * dr * csr2 + dc * dc * csc2
+            st[i, j] = (h[rlo + i, clo + j] + th - kcurv * d2 - ze) / d2 ** 0.5 if d2 > 0 else np.inf
+    rhi = rlo + wh - 1
+    chi = clo + ww - 1
+    for b in range(2 * (wh + ww)):
+        if b < ww:
+            r1 = rlo
+            c1 = clo + b
+        elif b < 2 * ww:
+            r1 = rhi
+            c1 = clo + b - ww
+        elif b < 2 * ww + wh:
+            r1 = rlo + b - 2 * ww
+            c1 = clo
+        else:
+            r1 = rlo + b - 2 * ww - wh
+            c1 = chi
+        if r1 == r0 and c1 == c0:
+            continue
+        _sweep_ray(h, r0, c0, r1 - r0, c1 - c0, ze, tol, kcurv, csr, csc, rlo, clo, out, err, inv, st)
+    for i in range(wh):
+        dr = rlo + i - r0
+        for j in range(ww):
+            dc = clo + j - c0
+            z = h[rlo + i, clo + j]
+            if z != z:
                 out[i, j] = False
-                continue
-            if abs(dr) <= 1 and abs(dc) <= 1:
+            elif abs(dr) <= 1 and abs(dc) <= 1:
                 out[i, j] = True
-                continue
-            if dr * dr * rsr2 + dc * dc * rsc2 > range2:
+            elif dr * dr * rsr2 + dc * dc * rsc2 > range2:
                 out[i, j] = False
-                continue
-            d2m = dr * dr * csr2 + dc * dc * csc2
-            zt = z1 + th - kcurv * d2m
-            out[i, j] = los_target(h, r0, c0, r1, c1, ze, zt, tol, kcurv, d2m, hint, pos)
 
 
 @njit(cache=True, parallel=True)

@@ -37,11 +37,12 @@ from terrainnav.tuning import connected_realizations, paired_interval, predict_g
 ORDER = ("dense", "lowblock", "six", "standard")
 
 
-def maps(per_category, seed):
+def maps(per_category, seed, six=None):
     out = []
     for cat in ORDER:
         sizes = CATEGORIES[cat]["sizes"]
-        for j in range(per_category):
+        count = per_category if cat != "six" or six is None else six
+        for j in range(count):
             size, i = sizes[j % len(sizes)], j // len(sizes)
             out.append((cat, size, i, C.unit_seed(seed, 10, ORDER.index(cat), size, i)))
     return out
@@ -143,13 +144,15 @@ def markdown(summary, args, wall):
     L = [f"# Tuning study ({args.maps} maps per category, {args.search_trials} search / {args.eval_trials} "
          f"held-out realisations per map, seed {args.seed}; wall {wall:.0f} s)", "",
          "| category | maps | runs | SP | λ = 3 | tuned | best (unguarded) | tuned vs SP (better/worse/neither) | "
-         "λ = 3 vs SP (mean lower/equal/higher) | tuned vs λ = 3 (better/worse) |", "|" + "---|" * 10]
+         "λ = 3 vs SP (mean lower/equal/higher) | tuned vs λ = 3 (better/worse) | no guard vs SP (better/worse) |",
+         "|" + "---|" * 11]
     for cat, c in summary["categories"].items():
         t, l3, tl = c["tuned_vs_sp"], c["lambda3_vs_sp"], c["tuned_vs_lambda3"]
         L.append(f"| {cat} | {c['maps']} | {c['runs']} | {c['sp']:.2f} | {c['lambda3']:.2f} | {c['tuned']:.2f} | "
                  f"{c['best']:.2f} | {t['reliably_better']}/{t['reliably_worse']}/{t['neither']} | "
                  f"{l3['mean_lower']}/{l3['equal']}/{l3['mean_higher']} | "
-                 f"{tl['reliably_better']}/{tl['reliably_worse']} |")
+                 f"{tl['reliably_better']}/{tl['reliably_worse']} | "
+                 f"{c['best_vs_sp']['reliably_better']}/{c['best_vs_sp']['reliably_worse']} |")
     L += ["", "| predictor | Spearman ρ vs measured gain | 95 % CI |", "|---|---|---|"]
     for k, v in summary["predictor"].items():
         L.append(f"| {k} | {v['rho']:.2f} | {v['lo']:.2f} .. {v['hi']:.2f} |")
@@ -165,16 +168,17 @@ def figure(rows, summary, path):
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
     cats = list(summary["categories"])
     x = np.arange(len(cats))
-    for j, (key, label, col) in enumerate((("sp", "SP (λ = 0)", "#0072B2"), ("lambda3", "λ = 3 (paper)", "#E69F00"),
-                                           ("tuned", "tuned λ", "#009E73"))):
-        a.bar(x + (j - 1) * 0.27, [summary["categories"][c][key] for c in cats], 0.27, label=label, color=col)
+    bars = (("sp", "SP (λ = 0)", "#0072B2"), ("lambda3", "λ = 3 (paper)", "#E69F00"),
+            ("tuned", "tuned λ (SP guard)", "#009E73"), ("best", "tuned λ (no guard)", "#CC79A7"))
+    for j, (key, label, col) in enumerate(bars):
+        a.bar(x + (j - 1.5) * 0.2, [summary["categories"][c][key] for c in cats], 0.2, label=label, color=col)
     lo = min(summary["categories"][c][k] for c in cats for k in ("sp", "lambda3", "tuned"))
     hi = max(summary["categories"][c][k] for c in cats for k in ("sp", "lambda3", "tuned"))
     a.set_ylim(lo - 0.15 * (hi - lo) - 1, hi + 0.15 * (hi - lo) + 1)
     a.set_xticks(x, cats)
-    a.set_ylabel("mean realised cost (held-out)")
+    a.set_ylabel("mean realised cost (held-out; axis does not start at 0)")
     a.set_title("Held-out mean cost per category")
-    a.legend(loc="upper left", fontsize=9)
+    a.legend(loc="upper right", fontsize=8, ncol=2)
     marks = {"dense": "o", "lowblock": "s", "six": "^", "standard": "D"}
     for cat in ORDER:
         rs = [r for r in rows if r["category"] == cat]
@@ -191,9 +195,21 @@ def figure(rows, summary, path):
     plt.close(fig)
 
 
+def _num(v):
+    try:
+        return int(v)
+    except ValueError:
+        try:
+            return float(v)
+        except ValueError:
+            return v
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", type=int, default=12, help="maps per category (sizes cycle 12, 14, 16)")
+    ap.add_argument("--six-maps", type=int, default=None, help="maps of 'six' (default --maps)")
+    ap.add_argument("--replot", action="store_true", help="redraw OUT's figure and tables from OUT/maps.csv")
     ap.add_argument("--search-trials", type=int, default=32)
     ap.add_argument("--eval-trials", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
@@ -203,8 +219,20 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    jobs = [(*m, args) for m in maps(args.maps, args.seed)]
+    jobs = [(*m, args) for m in maps(args.maps, args.seed, args.six_maps)]
     rows = []
+    if args.replot:
+        with open(out / "maps.csv") as fh:
+            rows = [{k: _num(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+        old = json.loads((out / "summary.json").read_text())
+        summary = summarize(rows, args.seed)
+        summary.update(wall_s=old["wall_s"], args=old["args"], command=old["command"])
+        (out / "summary.json").write_text(json.dumps(summary, indent=1))
+        ns = argparse.Namespace(**{**vars(args), **old["args"]})
+        (out / "summary.md").write_text(markdown(summary, ns, old["wall_s"]))
+        figure(rows, summary, out / "tuning_study.png")
+        print(markdown(summary, ns, old["wall_s"]))
+        return
     if args.jobs > 1:
         import multiprocessing as mp
 
@@ -227,7 +255,8 @@ def main(argv=None):
         w.writerows(rows)
     summary = summarize(rows, args.seed)
     summary["wall_s"] = wall
-    summary["args"] = {k: v for k, v in vars(args).items()}
+    summary["args"] = {k: v for k, v in vars(args).items() if k != "replot"}
+    summary["git_commit"] = C._git_commit()
     summary["command"] = " ".join(sys.argv)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     (out / "summary.md").write_text(markdown(summary, args, wall))

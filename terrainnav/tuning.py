@@ -544,7 +544,9 @@ def tune_lambda(scenario, *, lambdas=DEFAULT_LAMBDAS, objective="mean", p_estima
                        rounds, run.reward_missions, len(pos) * n_max, run.sp_missions, budget, run.hit,
                        0.0, seed, bool(sp_guard), [], reals, {k: list(v) for k, v in run.costs.items()})
     if robustness:
-        runner_up = min(alive, key=lambda lam: (vals[lam], lam)) if alive else None
+        # when SP is kept, show the best lambda > 0 as well (a finalist, else the best dropped one)
+        pool = alive or [lam for lam in pos if run.costs.get(lam)]
+        runner_up = min(pool, key=lambda lam: (objective_value(run.costs[lam], objective), lam)) if pool else None
         res.robustness = _robustness(est, chosen, runner_up, robust_factors, robust_trials or trials, seed,
                                      dict(agent_options or {}), deadline, max_steps, run)
     res.budget_hit = run.hit

@@ -275,6 +275,10 @@ def test_cli_on_a_map_file(tmp_path, cli_runner):
                                   "--out", str(tmp_path / "o")])
     assert res.exit_code == 0, res.output
     assert json.loads((tmp_path / "o" / "tuning.json").read_text())["p_estimate"] == 0.5
+    res = cli_runner.invoke(cli, ["tune-lambda", str(tmp_path / "m.npz"), "--auto-obstacles", "2", "--trials", "4",
+                                  "--min-trials", "2", "--lambdas", "3", "--no-robustness", "--start", "0,0",
+                                  "--goal", "19,19", "--out", str(tmp_path / "o2")])
+    assert res.exit_code == 0, res.output
 
 
 @pytest.mark.parametrize("args, match", [

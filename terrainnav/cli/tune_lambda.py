@@ -60,22 +60,33 @@ def parse_lambdas(text) -> list:
     return out
 
 
-def load_source(path, start=None, goal=None, point_mode="rowcol", p=0.5, seed=0):
-    """A Scenario from SCENARIO.json, or from MAP.npz with start/goal and automatic ovals."""
+def load_source(path, start=None, goal=None, point_mode="rowcol", p=0.5, seed=0, obstacles=None, auto=None):
+    """A Scenario from SCENARIO.json, or from MAP.npz with start/goal (default the
+    paper's top-right -> bottom-left) and obstacles: ``obstacles`` (GeoJSON
+    polygons) or ``auto`` ovals along the route as ``terrainnav scenario`` makes
+    them, else the paper's three natural-terrain ovals (``tuning.scenario_from_map``)."""
     path = Path(path)
+    p = 0.5 if p is None else p
     if path.suffix.lower() == ".npz":
         from ..map import load_map
         from ..tuning import scenario_from_map
         from .options import resolve_point
 
         m = load_map(path)
-        s = resolve_point(m, None, start or "top-right", point_mode, name="--start")
-        g = resolve_point(m, None, goal or "bottom-left", point_mode, name="--goal")
+        start, goal = start or "top-right", goal or "bottom-left"
+        if obstacles is not None or auto is not None:
+            from .scenario import build_scenario
+
+            return build_scenario(m, start, goal, obstacles=obstacles, auto=auto, p=p, name=path.stem,
+                                  point_mode=point_mode or "rowcol")
+        s = resolve_point(m, None, start, point_mode or "rowcol", name="--start")
+        g = resolve_point(m, None, goal, point_mode or "rowcol", name="--goal")
         if s == g:
             raise ValueError(f"--start and --goal are the same node ({s})")
-        return scenario_from_map(m, s, g, p=0.5 if p is None else p, seed=seed, name=path.stem)
-    if start or goal:
-        raise ValueError(f"{path}: --start/--goal apply to a MAP.npz; a scenario has its own")
+        return scenario_from_map(m, s, g, p=p, seed=seed, name=path.stem)
+    if start or goal or obstacles is not None or auto is not None:
+        raise ValueError(f"{path}: --start/--goal/--obstacles/--auto-obstacles apply to a MAP.npz; "
+                         "a scenario has its own")
     from ..scenario import Scenario
 
     return Scenario.load(path)
@@ -190,13 +201,18 @@ def write_outputs(result, out_dir) -> tuple:
 @start_opt(required=False)
 @goal_opt(required=False)
 @point_mode_options
+@click.option("--obstacles", type=click.Path(dir_okay=False),
+              help="MAP.npz: GeoJSON polygons, one obstacle each (as terrainnav scenario).")
+@click.option("--auto-obstacles", "auto", type=click.IntRange(min=1),
+              help="MAP.npz: K ovals along the shortest path (as terrainnav scenario); default: the paper's "
+                   "three natural-terrain ovals (on the route, a valley, a plateau).")
 @seed_opt
 @json_opt
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), metavar="DIR",
               help="Folder for tuning.json and tuning.png (created if missing).")
 @handle_errors
 def command(source, p_estimate, objective, budget, lambdas, trials, min_trials, full_grid, no_sp_guard,
-            no_robustness, preset, start, goal, point_mode, seed, as_json, out_dir):
+            no_robustness, preset, start, goal, point_mode, obstacles, auto, seed, as_json, out_dir):
     """Choose the reward weight λ for SCENARIO (or MAP.npz with --start/--goal and
     automatic oval obstacles) by simulation with common random numbers."""
     from ..tuning import tune_lambda
@@ -211,7 +227,7 @@ def command(source, p_estimate, objective, budget, lambdas, trials, min_trials, 
     if not out.parent.is_dir():
         raise CLIError(f"--out {out}: parent folder {out.parent} does not exist")
     lams = parse_lambdas(lambdas)
-    scenario = load_source(source, start, goal, point_mode, p_estimate, seed)
+    scenario = load_source(source, start, goal, point_mode, p_estimate, seed, obstacles, auto)
     res = tune_lambda(scenario, lambdas=lams, objective=objective, p_estimate=p_estimate, trials=trials,
                       min_trials=min(min_trials, trials), seed=seed, budget=budget, sp_guard=not no_sp_guard,
                       robustness=not no_robustness, agent_options={"preset": preset}, halving=not full_grid)

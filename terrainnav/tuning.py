@@ -577,6 +577,7 @@ def _robustness(est, chosen, runner_up, factors, trials, seed, opts, deadline, m
     """Chosen λ (and the best λ > 0 when SP was kept) against SP at p times each factor."""
     lams = [0.0, chosen] if chosen != 0 else ([0.0, runner_up] if runner_up else [0.0])
     out = []
+    main.extend(lams, len(main.reals))         # the runner-up may have been dropped early
     rows = [(1.0, est, main)]
     for k, f in enumerate(factors):
         s = scaled_probabilities(est, f)

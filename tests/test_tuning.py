@@ -104,6 +104,9 @@ def test_costs_equal_an_independent_simulate_run(plateau):
     sim = simulate(s, ["sp", RewardAgent(3, name=STREAM)], realizations=[list(x) for x in r.realizations], seed=11)
     assert [t.cost for t in sim if t.agent == "sp"] == r.costs[0.0]
     assert [t.cost for t in sim if t.agent == STREAM] == r.costs[3.0]
+    # lambda = 0 is flown as the SP agent: the reward agent at lambda = 0 gives the same costs
+    sim0 = simulate(s, [RewardAgent(0, name=STREAM)], realizations=[list(x) for x in r.realizations], seed=11)
+    assert [t.cost for t in sim0] == r.costs[0.0]
     c = r.candidate(3)
     assert c["mean"] == pytest.approx(np.mean(r.costs[3.0]))
     assert c["std"] == pytest.approx(np.std(r.costs[3.0]))
@@ -149,6 +152,13 @@ def test_sp_guard_keeps_sp_when_no_lambda_is_clearly_better():
     r1 = tune_lambda(_toy(1.0), lambdas=(1, 3), trials=4, min_trials=2, robustness=False)
     assert r1.sp["mean"] == 5.0
     assert r1.candidate(r1.chosen_lambda)["mean"] <= 5.0
+
+
+def test_no_guard_takes_the_best(plateau_result, plateau):
+    r = tune_lambda(_toy(0.9), lambdas=(1, 3), trials=4, min_trials=2, robustness=False, sp_guard=False)
+    assert r.chosen_lambda == r.best_lambda
+    finalists = [c for c in r.candidates if c["dropped_after"] is None]
+    assert r.candidate(r.best_lambda)["mean"] == min(c["mean"] for c in finalists)
 
 
 def test_budget_stops_the_search(plateau):

@@ -16,8 +16,9 @@ gdal     ``los`` vs GDAL ``ViewshedGenerate`` on the full Jacksboro DEM, 25
 allnode  every node of the 64x64 Jacksboro grid: ``build(model="los")`` vs a
          GDAL per-observer loop vs xarray-spatial; ``gate`` vs ``los``.
 single   one ``los`` viewshed on the full 344x403 DEM vs GDAL.
-build    ``build`` on a 512x512 resampling, max_range 50 cells: seconds, peak
-         memory (a child process), and the on-demand cost per visited node.
+build    ``build`` on a 512x512 resampling, max_range 50 cells: what
+         ``lazy=None`` picks, the on-demand cost per visited node, and (with
+         ``--full-512``) the full matrix's seconds and peak memory (a child process).
 compile  first-call (compile) times, in a child process with an empty cache.
 """
 
@@ -71,7 +72,16 @@ def cpu(label):
 
 
 def jacksboro(size=None):
-    """Elevation (metres) of the Jacksboro DEM, full or resampled to size x size."""
+    """Elevation (metres) of the Jacksboro DEM, full or resampled to size x size.
+
+    Sizes above the DEM's (e.g. 512) are bilinear upsamplings (scipy.ndimage.zoom),
+    since ``load_dem`` never upsamples.
+    """
+    if size is not None and size > 344:
+        from scipy.ndimage import zoom
+        z, (sr, sc) = jacksboro()
+        H, W = z.shape
+        return zoom(z, (size / H, size / W), order=1), (sr * H / size, sc * W / size)
     tif = ROOT / "data" / "jacksboro.tif"
     try:
         from terrainnav.dem import load_dem
@@ -253,6 +263,22 @@ def section_single(gdal):
         print(f"GDAL at the centre: {1e3 * t_g:.2f} ms, {cpu('g1')} ({b.sum()} cells visible); "
               f"10 random observers: {1e3 * t_g10 / 10:.2f} ms each")
         print(f"ours / GDAL: centre {t_ours / t_g:.1f}x, random observers {t_ours10 / t_g10:.1f}x")
+    viewshed(z, r, c, observer_height=OBSERVER_HEIGHT, method="sweep")
+    t_sw, sw = best(lambda: viewshed(z, r, c, observer_height=OBSERVER_HEIGHT, method="sweep"), 7, "sw")
+    t_sw10, _ = best(lambda: [viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT, method="sweep")
+                              for rr, cc in obs], 3)
+    print(f"viewshed(method='sweep', approximate R2) at the centre: {1e3 * t_sw:.2f} ms, {cpu('sw')}; "
+          f"10 random observers: {1e3 * t_sw10 / 10:.2f} ms each")
+    if gdal is not None:
+        print(f"sweep / GDAL: centre {t_sw / t_g:.1f}x, random observers {t_sw10 / t_g10:.1f}x")
+    agree, iou = [], []
+    for rr, cc in observers(z, 25):
+        a = viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT)
+        b = viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT, method="sweep")
+        agree.append((a == b).mean())
+        iou.append((a & b).sum() / max(1, (a | b).sum()))
+    print(f"sweep vs exact, 25 observers: agreement {np.mean(agree):.4f}, IoU {np.mean(iou):.3f} "
+          f"(min {np.min(iou):.3f})")
     t_gate, _ = best(lambda: viewshed(z, r, c, model="gate", observer_height=OBSERVER_HEIGHT), 7)
     print(f"viewshed(model='gate') at the centre: {1e3 * t_gate:.2f} ms")
 
@@ -264,7 +290,8 @@ from benchmarks.bench_visibility import jacksboro
 from terrainnav.terrain import Terrain
 from terrainnav.graph import grid_graph
 from terrainnav.visibility import build
-model, lazy = sys.argv[2], sys.argv[3] == "lazy"
+model, mode = sys.argv[2], sys.argv[3]
+lazy = {"lazy": True, "full": False, "auto": None}[mode]
 z, cs = jacksboro(512)
 t = Terrain.from_array(z, cell_size=cs)
 g = grid_graph(t, 8)
@@ -274,7 +301,10 @@ rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 t0 = time.perf_counter()
 vis = build(t, g, model=model, max_range=50, lazy=lazy)
 dt = time.perf_counter() - t0
-if lazy:
+if mode == "auto":
+    print(f"{model} lazy=None: chose lazy={vis.is_lazy} in {dt:.2f} s "
+          f"(estimated {vis.meta['estimated_bytes'] / 2**30:.1f} GiB for the full matrix)")
+elif lazy:
     rng = np.random.default_rng(0)
     nodes = rng.integers(0, g.n_nodes, 200)
     t1 = time.perf_counter()
@@ -291,9 +321,12 @@ else:
 """
 
 
-def section_build():
+def section_build(full):
     print("\n== build on a 512x512 resampling, max_range 50 cells, 8-connectivity ==")
-    for model, mode in (("gate", "full"), ("gate", "lazy"), ("los", "lazy")):
+    runs = [("gate", "auto"), ("gate", "lazy"), ("los", "lazy")]
+    if full:  # about 10 GB of RAM and minutes: only on request
+        runs.insert(0, ("gate", "full"))
+    for model, mode in runs:
         res = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), model, mode],
                              capture_output=True, text=True)
         print(res.stdout.strip() or res.stderr.strip()[-2000:])
@@ -330,6 +363,8 @@ def section_compile():
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", default="gdal,allnode,single,build,compile")
+    p.add_argument("--full-512", action="store_true",
+                   help="also build the full 512x512 gate matrix (~1e9 entries, ~10 GB RAM, minutes)")
     args = p.parse_args(argv)
     which = set(args.only.split(","))
     gdal = import_gdal()
@@ -343,7 +378,7 @@ def main(argv=None):
     if "single" in which:
         section_single(gdal)
     if "build" in which:
-        section_build()
+        section_build(args.full_512)
     if "compile" in which:
         section_compile()
 

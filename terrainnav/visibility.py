@@ -343,12 +343,12 @@ def _check_observer(h, row, col):
 
 
 def _flatten(buf, counts):
-    """The rows ``buf[b, :counts[b]]`` one after another (int64)."""
+    """The rows ``buf[b, :counts[b]]`` one after another (``buf``'s dtype)."""
     from ._kernels import compact_rows
 
     offsets = np.zeros(len(counts), dtype=np.int64)
     np.cumsum(counts[:-1], out=offsets[1:])
-    out = np.empty(int(counts.sum()), dtype=np.int64)
+    out = np.empty(int(counts.sum()), dtype=buf.dtype)
     compact_rows(buf, counts, offsets, out)
     return out
 
@@ -503,11 +503,21 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
     finally:
         if bar is not None:
             bar.close()
-    ptr = np.zeros(n + 1, dtype=np.int64)
+    # one copy of the indices at a time (chunks are freed as they are copied);
+    # int32 whenever the ids and the entry count fit
+    nnz = int(all_counts.sum())
+    itype = np.int32 if max(nnz, e) < 2**31 else np.int64
+    ptr = np.zeros(n + 1, dtype=itype)
     np.cumsum(all_counts, out=ptr[1:])
-    idx = np.concatenate(chunks) if chunks else np.empty(0, np.int64)
+    idx = np.empty(nnz, dtype=itype)
+    pos = 0
+    while chunks:
+        c = chunks.pop(0)
+        idx[pos:pos + len(c)] = c
+        pos += len(c)
+        del c
     # rows arrive sorted, unique and with the incident edges: no sparse sum needed
-    mat = sp.csr_array((np.ones(len(idx), dtype=bool), idx, ptr), shape=(n, e))
+    mat = sp.csr_array((np.ones(nnz, dtype=bool), idx, ptr), shape=(n, e))
     return Visibility(n, e, matrix=mat, meta=meta)
 
 

@@ -418,24 +418,17 @@ def _pairs_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, out):
         n += 1
     for i in range(n):
         thr[i] = tol + kcurv * tt[i] * tt[i] * d2m
-    if n > 2:  # visit them from both ends alternately: near the observer or near the target
-        order = np.empty(n, np.int64)
-        lo = 0
-        hi = n - 1
-        for i in range(n):
-            if i % 2 == 0:
-                order[i] = lo
-                lo += 1
-            else:
-                order[i] = hi
-                hi -= 1
-        ra = ra[order]
-        ca = ca[order]
-        rb = rb[order]
-        cb = cb[order]
-        ff = ff[order]
-        tt = tt[order]
-        thr = thr[order]
+    # first visit order: from both ends alternately (near the observer, near the target)
+    order = np.empty(n, np.int64)
+    lo = 0
+    hi = n - 1
+    for i in range(n):
+        if i % 2 == 0:
+            order[i] = lo
+            lo += 1
+        else:
+            order[i] = hi
+            hi -= 1
     r_lo = max(0, -dr)
     r_hi = min(H, H - dr)
     c_lo = max(0, -dc)
@@ -458,10 +451,15 @@ def _pairs_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, out):
             act[nact] = j
             nact += 1
         # the observers of this row still seeing their target, compacted after
-        # every crossing
-        for i in range(n):
+        # every crossing.  The crossing that hid the most targets in this row
+        # moves to the front for the next row (neighbouring rows are alike);
+        # the order changes the speed only, never the answer.
+        best_p = 0
+        best_n = 0
+        for p in range(n):
             if nact == 0:
                 break
+            i = order[p]
             rA = r0 + ra[i]
             rB = r0 + rb[i]
             cA = c_lo + ca[i]
@@ -470,14 +468,21 @@ def _pairs_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, out):
             t = tt[i]
             e = thr[i]
             m2 = 0
-            for m in range(nact):
+            for m in range(nact):  # branch-free compaction: keep j unless blocked
                 j = act[m]
                 a = h[rA, cA + j]
                 z = a + f * (h[rB, cB + j] - a)
-                if not z > ze[j] + t * dz[j] + e:
-                    act[m2] = j
-                    m2 += 1
+                act[m2] = j
+                m2 += 0 if z > ze[j] + t * dz[j] + e else 1
+            if nact - m2 > best_n:
+                best_n = nact - m2
+                best_p = p
             nact = m2
+        if best_p > 0:
+            i = order[best_p]
+            for p in range(best_p, 0, -1):
+                order[p] = order[p - 1]
+            order[0] = i
         for m in range(nact):
             c0 = c_lo + act[m]
             c1 = c0 + dc

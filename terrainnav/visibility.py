@@ -150,7 +150,7 @@ EARTH_RADIUS = 6371008.8
 TOLERANCE = 1e-9
 #: ``build`` switches to on-demand rows when the full matrix would need more.
 DEFAULT_MAX_BYTES = 1 << 30
-_BUF_BYTES = 128 << 20
+_BUF_BYTES = 32 << 20
 #: A single ``los`` viewshed over at least this many cells shares its rows among threads.
 _PARALLEL_CELLS = 4096
 #: ``los`` builds of grids whose (cells x cells) pair matrix fits in this use :func:`los_pairs`.
@@ -346,6 +346,8 @@ def _flatten(buf, counts):
     """The rows ``buf[b, :counts[b]]`` one after another (``buf``'s dtype)."""
     from ._kernels import compact_rows
 
+    if len(counts) == 1:  # an on-demand row: no thread pool for one copy
+        return buf[0, :counts[0]].copy()
     offsets = np.zeros(len(counts), dtype=np.int64)
     np.cumsum(counts[:-1], out=offsets[1:])
     out = np.empty(int(counts.sum()), dtype=buf.dtype)
@@ -443,13 +445,13 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         """(counts, flat ids) of the observers ``obs`` (node ids), one parallel call."""
         obs = np.asarray(obs, dtype=np.int64)
         counts = np.zeros(len(obs), dtype=np.int64)
-        buf = np.empty((len(obs), cap), dtype=buf_dtype)
+        buf = scratch(len(obs))
         orr, occ = np.ascontiguousarray(rc[obs, 0]), np.ascontiguousarray(rc[obs, 1])
         if model == "los":
-            klos.los_block(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
+            (klos.los_serial if len(obs) == 1 else klos.los_block)(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
                            range2, half_r, half_c, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
         else:
-            kgate.gate_block(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c,
+            (kgate.gate_serial if len(obs) == 1 else kgate.gate_block)(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c,
                              node_of_cell, rc, indptr, indices, edge_id, counts, buf)
         return counts, _flatten(buf, counts)
 
@@ -458,6 +460,15 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
     cap = max(1, min(e + max_deg, max_deg * (cells + 1)))
     buf_dtype = np.int32 if e < 2**31 else np.int64
     bsize = int(max(1, min(_BUF_BYTES // (np.dtype(buf_dtype).itemsize * cap), n)))
+    _scratch = []
+
+    def scratch(rows):
+        """One (bsize, cap) row buffer per build, reused: fresh pages cost more than the kernels."""
+        if rows > bsize or rows == 1:  # single (on-demand) rows get their own buffer
+            return np.empty((rows, cap), dtype=buf_dtype)
+        if not _scratch:
+            _scratch.append(np.empty((bsize, cap), dtype=buf_dtype))
+        return _scratch[0][:rows]
 
     if lazy is None:
         sample = np.unique(np.linspace(0, n - 1, min(n, 64)).astype(np.int64))
@@ -481,7 +492,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         def block(obs):  # noqa: F811 - the same rows, read from the pair matrix
             obs = np.asarray(obs, dtype=np.int64)
             counts = np.zeros(len(obs), dtype=np.int64)
-            buf = np.empty((len(obs), cap), dtype=buf_dtype)
+            buf = scratch(len(obs))
             klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
             return counts, _flatten(buf, counts)
 

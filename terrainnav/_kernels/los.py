@@ -356,6 +356,23 @@ def los_block(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, 
         counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
 
 
+@njit(cache=True, nogil=True)
+def los_serial(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
+              node_of_cell, node_rc, indptr, indices, edge_id, counts, buf):
+    """Like :func:`los_block` without threads: for single on-demand rows (no thread-pool start-up)."""
+    H, W = h.shape
+    for b in range(len(obs_r)):
+        r0 = obs_r[b]
+        c0 = obs_c[b]
+        rlo = max(0, r0 - half_r)
+        rhi = min(H, r0 + half_r + 1)
+        clo = max(0, c0 - half_c)
+        chi = min(W, c0 + half_c + 1)
+        vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
+        los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
+        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
+
+
 @njit(cache=True, parallel=True)
 def los_rows(h, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out):
     """Full viewsheds of many observers: ``out[b]`` is observer ``b``'s (H, W) grid."""

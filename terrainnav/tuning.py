@@ -844,7 +844,7 @@ def format_looking(rep: dict) -> list:
     else:
         line = (f"predicted gain of looking (map only): {p['gain']:.3g} ({p['gain_pct']:.1f} % of SP's expected "
                 f"cost) from node {p['vantage']} (detour {p['detour']:.3g}, sees {100 * p['coverage']:.0f} % "
-                f"of SP's exposure)")
+                f"of SP's expected loss {p['exposure']:.3g} to {p['risks']} risks on its route)")
     lines = ["does this map reward looking?", "  " + line]
     t = rep.get("tuned")
     if t:

@@ -56,3 +56,18 @@ def atomic_open(path, mode="w", **kw):
     with atomic_path(path) as tmp:
         with open(tmp, mode, **kw) as fh:
             yield fh
+
+
+def read_json(path, what: str, error=ValueError):
+    """Parse the JSON file ``path``; failures raise ``error`` naming the file and ``what`` it holds."""
+    import json
+
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as err:
+        raise error(f"{p}: cannot read {what}: {err.strerror or err}") from err
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise error(f"{p}: not JSON ({err.msg} at line {err.lineno})") from err

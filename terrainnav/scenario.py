@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_open
+from ._io import atomic_open, read_json
 from .errors import InvalidScenarioError
 from .graph import Graph
 from .visibility import Visibility
@@ -172,16 +172,7 @@ class Scenario:
 
     @classmethod
     def load(cls, path) -> "Scenario":
-        p = Path(path)
-        try:
-            text = p.read_text()
-        except OSError as err:
-            raise InvalidScenarioError(f"{p}: cannot read scenario: {err.strerror or err}") from err
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise InvalidScenarioError(f"{p}: not JSON ({err.msg} at line {err.lineno})") from err
-        return _from_dict(d, str(p))
+        return _from_dict(read_json(path, "scenario", InvalidScenarioError), str(Path(path)))
 
 
 def _from_dict(d, src: str) -> Scenario:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_open
+from ._io import atomic_open, read_json
 from ._validation import check_positive_int
 from .errors import InvalidScenarioError
 from .mission import run_mission
@@ -101,14 +101,8 @@ def check_realizations(realizations, scenario, source="realizations") -> list:
 
 def load_realizations(path, scenario) -> list:
     """Read a realizations JSON file (a list of trials, each a list of obstacle indices)."""
-    p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except OSError as err:
-        raise InvalidScenarioError(f"{p}: cannot read realizations: {err.strerror or err}") from err
-    except json.JSONDecodeError as err:
-        raise InvalidScenarioError(f"{p}: not JSON ({err.msg} at line {err.lineno})") from err
-    return check_realizations(data, scenario, str(p))
+    data = read_json(path, "realizations", InvalidScenarioError)
+    return check_realizations(data, scenario, str(Path(path)))
 
 
 def save_realizations(realizations, path) -> None:

@@ -16,13 +16,13 @@ Obstacles come from
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import click
 import numpy as np
 
+from .._io import read_json
 from ..errors import InvalidScenarioError
 from .options import CLIError, OneLineCommand, goal_opt, handle_errors, output_opt, point_mode_options, resolve_point, start_opt
 
@@ -192,12 +192,7 @@ def build_scenario(m, start, goal, *, obstacles=None, auto=None, p=0.5, radii=No
     obs = []
     if obstacles is not None:
         path = Path(obstacles)
-        try:
-            data = json.loads(path.read_text())
-        except OSError as err:
-            raise InvalidScenarioError(f"{path}: cannot read obstacles: {err.strerror or err}") from err
-        except json.JSONDecodeError as err:
-            raise InvalidScenarioError(f"{path}: not JSON ({err.msg} at line {err.lineno})") from err
+        data = read_json(path, "obstacles", InvalidScenarioError)
         obs = polygon_obstacles(m.terrain, m.graph, data, p, str(path))
     elif auto:
         obs = path_ovals(m.graph, s, g, auto, p, radii)

@@ -190,48 +190,57 @@ def xrspatial_viewshed():
 
 
 def section_allnode(gdal):
-    print("\n== every node of the 64x64 Jacksboro grid ==")
+    print("\n== every node of the 64x64 Jacksboro grid (8-connectivity) ==")
     z, cs = jacksboro(64)
     t = Terrain.from_array(z, cell_size=cs)
     g = grid_graph(t, 8)
-    kw = dict(observer_height=OBSERVER_HEIGHT, target_height=TARGET_HEIGHT, lazy=False)
-    build(t, g, model="los", **kw)  # compile / load caches first
-    build(t, g, model="gate", observer_height=OBSERVER_HEIGHT, lazy=False)
-    t_los, vis = best(lambda: build(t, g, model="los", **kw), 5, "blos")
-    t_gate, vg = best(lambda: build(t, g, model="gate", observer_height=OBSERVER_HEIGHT, lazy=False), 5, "bgate")
-    print(f"build(model='los'):  {t_los:.3f} s, {cpu('blos')}  ({g.n_nodes} nodes, {g.n_edges} edges, "
-          f"mean {vis.counts().mean():.0f} visible edges/node)")
-    print(f"build(model='gate'): {t_gate:.3f} s, {cpu('bgate')}  (mean {vg.counts().mean():.0f} visible edges/node)")
-    print(f"gate vs los: {t_los / t_gate:.1f}x faster")
-    # cell-level kernels alone (no edge lists)
     from terrainnav._kernels.gate import gate_rows
     from terrainnav._kernels.los import los_pairs
     h = np.ascontiguousarray(z)
     n = h.size
+    tol = 1e-9 * np.abs(h).max()
     pairs = np.zeros((n, n), bool)
     rr, cc = np.divmod(np.arange(n), z.shape[1])
     rows = np.zeros((n,) + z.shape, bool)
+    gv = GdalViewshed(gdal, z) if gdal is not None else None
+    obs = [(r, c) for r in range(64) for c in range(64)]
+    t_build_los = {}
+    for oh, th in ((OBSERVER_HEIGHT, TARGET_HEIGHT), (0.0, 0.0)):
+        kw = dict(observer_height=oh, target_height=th, lazy=False)
+        print(f"-- observer height {oh} m, target height {th} m"
+              f"{' (symmetric: half the pairs)' if oh == th else ''}")
+        build(t, g, model="los", **kw)  # load the compiled kernels first
+        t_los, vis = best(lambda: build(t, g, model="los", **kw), 5, "blos")
+        t_build_los[oh, th] = t_los
 
-    def k_los():
-        pairs[:] = False
-        los_pairs(h, OBSERVER_HEIGHT, TARGET_HEIGHT, 1e-9 * np.abs(h).max(), 0.0, 1.0, 1.0, 1.0, 1.0, np.inf, pairs)
+        def k_los():
+            pairs[:] = False
+            los_pairs(h, oh, th, tol, 0.0, 1.0, 1.0, 1.0, 1.0, np.inf, pairs)
+        k_los()
+        tk_los, _ = best(k_los, 5, "klos")
+        print(f"build(model='los'): {t_los:.3f} s, {cpu('blos')} (mean {vis.counts().mean():.0f} "
+              f"visible edges/node); its cell kernel alone (4096 viewsheds): {tk_los:.3f} s, {cpu('klos')}")
+        if gv is not None:
+            gv(0, 0, oh, th)
+            t_gdal, _ = best(lambda: [gv(r, c, oh, th) for r, c in obs], 3, "gdal")
+            print(f"GDAL ViewshedGenerate, loop over the 4096 observers: {t_gdal:.3f} s, {cpu('gdal')} "
+                  f"({1e3 * t_gdal / 4096:.3f} ms each)")
+            print(f"ratio GDAL loop / build(los) = {t_gdal / t_los:.2f}; "
+                  f"GDAL loop / los cell kernel = {t_gdal / tk_los:.2f}")
+        else:
+            print("GDAL not available: no GDAL ratio")
+    print(f"-- gate (observer height {OBSERVER_HEIGHT} m) vs los ({OBSERVER_HEIGHT} m / {TARGET_HEIGHT} m)")
+    build(t, g, model="gate", observer_height=OBSERVER_HEIGHT, lazy=False)
+    t_gate, vg = best(lambda: build(t, g, model="gate", observer_height=OBSERVER_HEIGHT, lazy=False), 5, "bgate")
 
     def k_gate():
-        gate_rows(h, rr, cc, OBSERVER_HEIGHT, 1e-9 * np.abs(h).max(), 1.0, 1.0, np.inf, rows)
-    k_los(); k_gate()
-    tk_los, _ = best(k_los, 5, "klos")
+        gate_rows(h, rr, cc, OBSERVER_HEIGHT, tol, 1.0, 1.0, np.inf, rows)
+    k_gate()
     tk_gate, _ = best(k_gate, 5, "kgate")
-    print(f"kernels alone (4096 cell viewsheds): los {tk_los:.3f} s ({cpu('klos')}), "
-          f"gate {tk_gate:.3f} s ({cpu('kgate')}); gate {tk_los / tk_gate:.1f}x faster")
-    if gdal is not None:
-        gv = GdalViewshed(gdal, z)
-        obs = [(r, c) for r in range(64) for c in range(64)]
-        t_gdal, _ = best(lambda: [gv(r, c) for r, c in obs], 3, "gdal")
-        print(f"GDAL ViewshedGenerate loop over 4096 observers: {t_gdal:.3f} s, {cpu('gdal')} "
-              f"({1e3 * t_gdal / 4096:.3f} ms each)")
-        print(f"ratio GDAL loop / build(los) = {t_gdal / t_los:.2f}; GDAL loop / los kernel = {t_gdal / tk_los:.2f}")
-    else:
-        print("GDAL not available: no GDAL ratio")
+    t_los = t_build_los[OBSERVER_HEIGHT, TARGET_HEIGHT]
+    print(f"build(model='gate'): {t_gate:.3f} s, {cpu('bgate')} (mean {vg.counts().mean():.0f} visible "
+          f"edges/node): {t_los / t_gate:.1f}x faster than build(los); cell kernel alone "
+          f"{tk_gate:.3f} s, {cpu('kgate')}")
     xv = xrspatial_viewshed()
     if xv is None:
         print("xarray-spatial not installed: no xarray-spatial ratio")
@@ -242,7 +251,7 @@ def section_allnode(gdal):
         t_xall = t_x / len(sample) * 4096
         print(f"xarray-spatial viewshed: {1e3 * t_x / len(sample):.2f} ms per observer "
               f"(32 timed) -> {t_xall:.1f} s for 4096 (extrapolated)")
-        print(f"ratio xarray-spatial / build(los) = {t_xall / t_los:.0f}")
+        print(f"ratio xarray-spatial / build(los, {OBSERVER_HEIGHT} m / {TARGET_HEIGHT} m) = {t_xall / t_los:.0f}")
 
 
 def section_single(gdal):

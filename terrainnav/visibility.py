@@ -355,6 +355,27 @@ def _flatten(buf, counts):
     return out
 
 
+def _forward_edge_table(graph):
+    """``(offsets (K, 2), table (H, W, K))`` of a graph whose edges join 8-neighbour cells.
+
+    ``table[r, c, k]`` is the edge from the node at ``(r, c)`` -- its smaller
+    end -- to the cell ``offsets[k]`` away, or -1.  Offsets come in raster
+    order so raster-numbered grids give sorted rows.  Other graphs get
+    ``K = 0`` and the kernels walk the CSR arcs instead.
+    """
+    H, W = graph.grid_shape
+    rc = graph.node_rc
+    u, v = graph.edges[:, 0], graph.edges[:, 1]
+    d = rc[v] - rc[u]
+    none = (np.zeros((0, 2), np.int64), np.zeros((1, 1, 1), np.int64))
+    if len(d) == 0 or np.abs(d).max() > 1:
+        return none
+    offs, k = np.unique(d, axis=0, return_inverse=True)  # lexicographic (dr, dc): raster order
+    table = np.full((H, W, len(offs)), -1, dtype=np.int64)
+    table[rc[u, 0], rc[u, 1], k.ravel()] = np.arange(len(d))
+    return np.ascontiguousarray(offs, dtype=np.int64), table
+
+
 def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, target_height=0.0,
           curvature=False, lazy=None, progress=False, refraction=0.13, range_units="cells",
           max_bytes=DEFAULT_MAX_BYTES):
@@ -428,6 +449,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
     range2 = range_ * range_
     kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
     node_of_cell = graph.node_of_cell()
+    fwd_off, fwd_eid = _forward_edge_table(graph)
     indptr = np.ascontiguousarray(graph.indptr)
     indices = np.ascontiguousarray(graph.indices)
     edge_id = np.ascontiguousarray(graph.edge_id)
@@ -442,17 +464,19 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
                          else "cells whose interior the open segment crosses")}
 
     def block(obs):
-        """(counts, flat ids) of the observers ``obs`` (node ids), one parallel call."""
+        """(counts, flat ids) of the observers ``obs`` (node ids): one parallel call (serial for one)."""
         obs = np.asarray(obs, dtype=np.int64)
         counts = np.zeros(len(obs), dtype=np.int64)
         buf = scratch(len(obs))
         orr, occ = np.ascontiguousarray(rc[obs, 0]), np.ascontiguousarray(rc[obs, 1])
+        graph_args = (node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf)
         if model == "los":
-            (klos.los_serial if len(obs) == 1 else klos.los_block)(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
-                           range2, half_r, half_c, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+            kernel = klos.los_serial if len(obs) == 1 else klos.los_block
+            kernel(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
+                   range2, half_r, half_c, *graph_args)
         else:
-            (kgate.gate_serial if len(obs) == 1 else kgate.gate_block)(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c,
-                             node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+            kernel = kgate.gate_serial if len(obs) == 1 else kgate.gate_block
+            kernel(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c, *graph_args)
         return counts, _flatten(buf, counts)
 
     max_deg = int(np.diff(indptr).max()) if n else 0
@@ -493,7 +517,8 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
             obs = np.asarray(obs, dtype=np.int64)
             counts = np.zeros(len(obs), dtype=np.int64)
             buf = scratch(len(obs))
-            klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, counts, buf)
+            klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid,
+                                 counts, buf)
             return counts, _flatten(buf, counts)
 
     starts = range(0, n, bsize)

@@ -346,3 +346,19 @@ def test_sweep_bad_arguments():
         viewshed(np.zeros((3, 3)), 0, 0, method="fast")
     with pytest.raises(ValueError, match="method='sweep' applies to model 'los' only"):
         viewshed(np.zeros((3, 3)), 0, 0, model="gate", method="sweep")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_build_graph_with_long_edges_uses_the_generic_path(model):
+    from terrainnav.graph import Graph
+    t = random_terrain(8, shape=(5, 6), holes=False)
+    g4 = grid_graph(t, 4)
+    far = np.array([[0, g4.n_nodes - 1], [3, 20]])  # (0, 0)-(4, 5) and (0, 3)-(3, 2): not neighbours
+    edges = np.concatenate([g4.edges, far])
+    cost = np.ones(len(edges))
+    g = Graph.from_edges(g4.n_nodes, edges, cost, cost, node_rc=g4.node_rc, grid_shape=g4.grid_shape)
+    want = brute_force_rows(t, g, model=model)
+    for lazy in (False, True):
+        vis = build(t, g, model=model, lazy=lazy)
+        for v in range(g.n_nodes):
+            np.testing.assert_array_equal(vis.row(v), want[v])

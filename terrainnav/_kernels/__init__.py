@@ -48,14 +48,45 @@ def collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id
 
 
 @njit(cache=True, nogil=True)
-def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, out):
+def collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out):
+    """:func:`collect_edges` for graphs whose edges join 8-neighbour cells.
+
+    ``fwd_eid[r, c, k]`` is the edge from cell ``(r, c)`` (its smaller node)
+    to cell ``(r, c) + fwd_off[k]``, or -1: one table lookup per offset
+    instead of walking the CSR arcs.
+    """
+    wh, ww = vis.shape
+    K = fwd_off.shape[0]
+    n = 0
+    for i in range(wh):
+        for j in range(ww):
+            if not vis[i, j]:
+                continue
+            for k in range(K):
+                e = fwd_eid[rlo + i, clo + j, k]
+                if e < 0:
+                    continue
+                vi = i + fwd_off[k, 0]
+                vj = j + fwd_off[k, 1]
+                if 0 <= vi < wh and 0 <= vj < ww and vis[vi, vj]:
+                    out[n] = e
+                    n += 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, out):
     """One visibility row into ``out`` (sorted, unique, incident edges of ``u0`` added).
 
-    On a grid graph numbered in raster order the collected ids are already
-    sorted and hold the incident edges (the 8 neighbours are always
-    visible), so the sort only runs for other graphs.
+    With a forward-edge table (``fwd_off`` non-empty) the edges are read from
+    it, else from the CSR arcs.  On a grid graph numbered in raster order the
+    collected ids are already sorted and hold the incident edges (the 8
+    neighbours are always visible), so the sort only runs for other graphs.
     """
-    n = collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id, out)
+    if fwd_off.shape[0] > 0:
+        n = collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out)
+    else:
+        n = collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id, out)
     ordered = True
     for i in range(1, n):
         if out[i] <= out[i - 1]:

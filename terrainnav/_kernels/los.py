@@ -336,7 +336,7 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
 
 @njit(cache=True, parallel=True)
 def los_block(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
-              node_of_cell, node_rc, indptr, indices, edge_id, counts, buf):
+              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
     """Visible edges of many observers at once (``prange``; one row of ``buf`` each).
 
     Observer ``b`` at ``(obs_r[b], obs_c[b])`` looks over the window of
@@ -353,12 +353,13 @@ def los_block(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, 
         chi = min(W, c0 + half_c + 1)
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
-        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
+        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
+                                 fwd_off, fwd_eid, buf[b])
 
 
 @njit(cache=True, nogil=True)
 def los_serial(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
-              node_of_cell, node_rc, indptr, indices, edge_id, counts, buf):
+              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
     """Like :func:`los_block` without threads: for single on-demand rows (no thread-pool start-up)."""
     H, W = h.shape
     for b in range(len(obs_r)):
@@ -370,7 +371,8 @@ def los_serial(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2,
         chi = min(W, c0 + half_c + 1)
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
-        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
+        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
+                                 fwd_off, fwd_eid, buf[b])
 
 
 @njit(cache=True, parallel=True)
@@ -546,13 +548,15 @@ def los_pairs(h, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out):
 
 
 @njit(cache=True, parallel=True)
-def rows_from_pairs(pairs, H, W, obs, node_of_cell, node_rc, indptr, indices, edge_id, counts, buf):
+def rows_from_pairs(pairs, H, W, obs, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid,
+                    counts, buf):
     """Visibility rows of the nodes ``obs`` from an all-pairs cell matrix."""
     for b in prange(len(obs)):
         u = obs[b]
         o = node_rc[u, 0] * W + node_rc[u, 1]
         vis = pairs[o].reshape((H, W))
-        counts[b] = observer_row(vis, 0, 0, u, node_of_cell, node_rc, indptr, indices, edge_id, buf[b])
+        counts[b] = observer_row(vis, 0, 0, u, node_of_cell, node_rc, indptr, indices, edge_id,
+                                 fwd_off, fwd_eid, buf[b])
 
 
 def earth_curvature_coefficient(refraction, radius=6371008.8):

@@ -370,10 +370,11 @@ def _forward_edge_table(graph):
     none = (np.zeros((0, 2), np.int64), np.zeros((1, 1, 1), np.int64))
     if len(d) == 0 or np.abs(d).max() > 1:
         return none
-    offs, k = np.unique(d, axis=0, return_inverse=True)  # lexicographic (dr, dc): raster order
+    codes, k = np.unique((d[:, 0] + 1) * 3 + (d[:, 1] + 1), return_inverse=True)  # (dr, dc) order
+    offs = np.stack([codes // 3 - 1, codes % 3 - 1], axis=1).astype(np.int64)
     table = np.full((H, W, len(offs)), -1, dtype=np.int64)
     table[rc[u, 0], rc[u, 1], k.ravel()] = np.arange(len(d))
-    return np.ascontiguousarray(offs, dtype=np.int64), table
+    return offs, table
 
 
 def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, target_height=0.0,

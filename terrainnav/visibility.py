@@ -190,9 +190,12 @@ def _check_model_options(model, target_height, curvature):
 
 def _grid_heights(heights, valid):
     """float64 copy-on-need of ``heights`` with NaN wherever there is no data."""
+    from ._kernels import scan_heights
+
     h = as_float_grid(heights, "heights")
-    if np.isinf(h).any():
-        r, c = np.argwhere(np.isinf(h))[0]
+    bad, _ = scan_heights(h)
+    if bad >= 0:
+        r, c = divmod(int(bad), h.shape[1])
         raise ValueError(f"heights holds an infinite value at (row {r}, col {c})")
     if valid is not None:
         v = np.asarray(valid)
@@ -208,9 +211,9 @@ def _grid_heights(heights, valid):
 
 
 def _tolerance(h):
-    finite = h[np.isfinite(h)]
-    scale = float(np.abs(finite).max()) if finite.size else 1.0
-    return TOLERANCE * max(1.0, scale)
+    from ._kernels import scan_heights
+
+    return TOLERANCE * max(1.0, float(scan_heights(h)[1]))
 
 
 def _window_half(range_, rs):

@@ -126,3 +126,20 @@ def compact_rows(buf, counts, offsets, out):
         o = offsets[b]
         for i in range(counts[b]):
             out[o + i] = buf[b, i]
+
+
+@njit(cache=True, nogil=True)
+def scan_heights(h):
+    """One pass over ``h``: (index of the first infinite value or -1, max |finite value|)."""
+    flat = h.ravel()
+    m = 0.0
+    for i in range(flat.size):
+        v = flat[i]
+        if v != v:
+            continue
+        if v == np.inf or v == -np.inf:
+            return i, m
+        a = abs(v)
+        if a > m:
+            m = a
+    return -1, m

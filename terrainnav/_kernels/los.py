@@ -216,6 +216,7 @@ def _sweep_ray(h, r0, c0, dr, dc, ze, tol, kcurv, csr, csc, rlo, clo, out, err, 
     amaj = adr if rows_major else adc
     amin = adc if rows_major else adr
     slope = amin / amaj
+    islope = amaj / amin if amin > 0 else 0.0
     if rows_major:
         L2 = csr * csr + (slope * csc) ** 2
     else:
@@ -258,7 +259,7 @@ def _sweep_ray(h, r0, c0, dr, dc, ze, tol, kcurv, csr, csc, rlo, clo, out, err, 
         y2 = (k + 1) * slope
         mline = int(y2)
         if mline > q and mline != y2:
-            x = mline / slope
+            x = mline * islope  # no division in the loop: it sits on the smax chain
             xi = int(x)
             g = x - xi
             if rows_major:
@@ -271,12 +272,12 @@ def _sweep_ray(h, r0, c0, dr, dc, ze, tol, kcurv, csr, csc, rlo, clo, out, err, 
                 cc = c0 + sc * xi
                 a = h[rr, cc]
                 z = a + g * (h[rr, cc + sc] - a)
-            s_ = (z - kc * x * x - ze - tol) / x
+            s_ = (z - kc * x * x - ze - tol) * (slope * inv[mline])
             if s_ > smax:
                 smax = s_
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, parallel=True)
 def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out):
     """*Approximate* ``los`` viewshed in O(cells): Franklin & Ray's R2 sweep.
 
@@ -284,10 +285,13 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
     of the ray passing nearest its centre, judged against the terrain that
     ray crossed (same sampling rule as :func:`los_target`, but along the
     nearby ray, not the cell's own sight line).  Fast; not exact.
+
+    The rays are cut into a fixed number of chunks, each with its own
+    verdict and distance grids, merged in chunk order (nearest ray wins,
+    the earlier chunk on ties): the answer does not depend on the threads.
     """
     wh, ww = out.shape
-    out[:, :] = False
-    err = np.full((wh, ww), np.float32(1.0))
+    nchunk = 4
     inv = np.empty(max(wh, ww) + 1)
     inv[0] = 0.0
     for k in range(1, len(inv)):
@@ -297,7 +301,7 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
     csc = csc2 ** 0.5
     # every cell's own sight-line slope (metres up per metre out); NaN for nodata
     st = np.empty((wh, ww))
-    for i in range(wh):
+    for i in prange(wh):
         dr = rlo + i - r0
         for j in range(ww):
             dc = clo + j - c0
@@ -305,23 +309,28 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
             st[i, j] = (h[rlo + i, clo + j] + th - kcurv * d2 - ze) / d2 ** 0.5 if d2 > 0 else np.inf
     rhi = rlo + wh - 1
     chi = clo + ww - 1
-    for b in range(2 * (wh + ww)):
-        if b < ww:
-            r1 = rlo
-            c1 = clo + b
-        elif b < 2 * ww:
-            r1 = rhi
-            c1 = clo + b - ww
-        elif b < 2 * ww + wh:
-            r1 = rlo + b - 2 * ww
-            c1 = clo
-        else:
-            r1 = rlo + b - 2 * ww - wh
-            c1 = chi
-        if r1 == r0 and c1 == c0:
-            continue
-        _sweep_ray(h, r0, c0, r1 - r0, c1 - c0, ze, tol, kcurv, csr, csc, rlo, clo, out, err, inv, st)
-    for i in range(wh):
+    nb = 2 * (wh + ww)
+    outs = np.zeros((nchunk, wh, ww), np.bool_)
+    errs = np.full((nchunk, wh, ww), np.float32(1.0))
+    for ch in prange(nchunk):
+        for b in range(ch * nb // nchunk, (ch + 1) * nb // nchunk):
+            if b < ww:
+                r1 = rlo
+                c1 = clo + b
+            elif b < 2 * ww:
+                r1 = rhi
+                c1 = clo + b - ww
+            elif b < 2 * ww + wh:
+                r1 = rlo + b - 2 * ww
+                c1 = clo
+            else:
+                r1 = rlo + b - 2 * ww - wh
+                c1 = chi
+            if r1 == r0 and c1 == c0:
+                continue
+            _sweep_ray(h, r0, c0, r1 - r0, c1 - c0, ze, tol, kcurv, csr, csc, rlo, clo, outs[ch], errs[ch],
+                       inv, st)
+    for i in prange(wh):
         dr = rlo + i - r0
         for j in range(ww):
             dc = clo + j - c0
@@ -332,6 +341,12 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
                 out[i, j] = True
             elif dr * dr * rsr2 + dc * dc * rsc2 > range2:
                 out[i, j] = False
+            else:
+                best = 0
+                for ch in range(1, nchunk):
+                    if errs[ch, i, j] < errs[best, i, j]:
+                        best = ch
+                out[i, j] = outs[best, i, j]
 
 
 @njit(cache=True, parallel=True)

@@ -362,3 +362,27 @@ def test_build_graph_with_long_edges_uses_the_generic_path(model):
         vis = build(t, g, model=model, lazy=lazy)
         for v in range(g.n_nodes):
             np.testing.assert_array_equal(vis.row(v), want[v])
+
+
+def test_parallel_paths_match_serial_and_do_not_depend_on_threads():
+    import numba
+    from terrainnav._kernels.los import los_window
+    rng = np.random.default_rng(11)
+    z = np.cumsum(rng.normal(0, 1, (66, 70)), axis=0)  # >= 4096 cells: the row-parallel exact kernel
+    old = numba.get_num_threads()
+    try:
+        for r0, c0 in [(0, 0), (33, 35), (65, 10)]:
+            serial = np.zeros(z.shape, bool)
+            los_window(z, r0, c0, 1.0, 0.0, 1e-9 * np.abs(z).max(), 0.0, 1.0, 1.0, 1.0, 1.0, np.inf,
+                       0, 0, serial)
+            got = {}
+            for threads in (1, numba.config.NUMBA_NUM_THREADS):
+                numba.set_num_threads(threads)
+                got[threads] = (viewshed(z, r0, c0, observer_height=1.0),
+                                viewshed(z, r0, c0, observer_height=1.0, method="sweep"))
+            a, b = got.values()
+            np.testing.assert_array_equal(a[0], serial)
+            np.testing.assert_array_equal(a[0], b[0])
+            np.testing.assert_array_equal(a[1], b[1])
+    finally:
+        numba.set_num_threads(old)

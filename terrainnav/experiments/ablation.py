@@ -20,9 +20,7 @@ PAPER = {
 }
 
 
-def key(agent: str) -> str:
-    """Column prefix of an agent: ``sp``, ``lambda0``, ``lambda3``..."""
-    return agent.replace("=", "")
+key = C.agent_key
 
 
 def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, preset="paper",
@@ -31,40 +29,11 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
     clock = C.Clock()
     out = C.prepare_out_dir(out_dir)
     trials = (4 if quick else 1000) if trials is None else int(trials)
-    units = []
-    for pi, p in enumerate(ps):
-        spec = ("plateau", {"p": float(p), "n_chokepoints": int(n_chokepoints)})
-        real = C.draw_realizations(C.build_scenario(*spec), trials, seed, 0, pi)
-        for ai, agent in enumerate(AGENTS):
-            for k in range(0, trials, chunk):
-                units.append({"scenario": spec, "agents": [agent], "realizations": real[k:k + chunk],
-                              "seed": C.unit_seed(seed, 1, pi, ai, k), "trial0": k, "preset": preset,
-                              "extra": {"p": float(p), "map": "plateau"}})
-    parts = C.run_units(C.simulate_unit, units, jobs=jobs, dask=dask, progress=progress, desc="ablation")
-    records = sorted((r for part in parts for r in part),
-                     key=lambda r: (r["p"], r["trial"], AGENTS.index(r["agent"])))
+    rows, records = C.p_sweep("plateau", {"n_chokepoints": int(n_chokepoints)}, ps, AGENTS, PAPER,
+                              trials=trials, seed=seed, preset=preset, jobs=jobs, dask=dask,
+                              progress=progress, chunk=chunk, desc="ablation")
     C.write_trials(out, records)
-    summ = {(r["p"], r["agent"]): r for r in C.summarize(records, by=("p", "agent"))}
-    rows = []
-    for p in ps:
-        row = {"p": float(p)}
-        for ai, agent in enumerate(AGENTS):
-            s = summ[(float(p), agent)]
-            row[f"{key(agent)}_mean"] = s["mean"]
-            row[f"{key(agent)}_std"] = s["std"]
-            if float(p) in PAPER:
-                row[f"paper_{key(agent)}_mean"], row[f"paper_{key(agent)}_std"] = PAPER[float(p)][ai]
-        row["n_runs"] = summ[(float(p), "sp")]["n_runs"]
-        row["n_trials"] = summ[(float(p), "sp")]["n_trials"]
-        row["n_failed"] = sum(summ[(float(p), a)]["n_failed"] for a in AGENTS)
-        rows.append(row)
-    cols = [("p", "p", lambda x: f"{x:g}")]
-    for agent in AGENTS:
-        label = "SP" if agent == "sp" else agent.replace("lambda=", "λ = ")
-        cols += [(f"{key(agent)}_mean", f"{label} μ", C.fmt), (f"{key(agent)}_std", f"{label} σ", C.fmt)]
-    cols += [("n_runs", "Num. Runs", str)]
-    cols += [(f"paper_{key(a)}_mean", f"paper {('SP' if a == 'sp' else a.replace('lambda=', 'λ='))} μ", C.fmt)
-             for a in AGENTS]
+    cols = C.p_sweep_columns(AGENTS)
     C.write_table(out, rows, cols,
                   title=f"Table IV — plateau map, {n_chokepoints} chokepoints, {trials} trials per p "
                         f"(preset {preset})",

@@ -29,8 +29,7 @@ FULL = {"size": 64, "max_range": 30.0}
 QUICK = {"size": 20, "max_range": 10.0}
 
 
-def key(agent: str) -> str:
-    return agent.replace("=", "")
+key = C.agent_key
 
 
 def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, preset="paper",
@@ -44,39 +43,10 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
         env["size"] = int(size)
     if dem is not None:
         env["dem"] = str(dem)
-    units = []
-    for pi, p in enumerate(ps):
-        spec = ("terrain", {**env, "p": float(p)})
-        real = C.draw_realizations(C.build_scenario(*spec), trials, seed, 0, pi)
-        for ai, agent in enumerate(AGENTS):
-            for k in range(0, trials, chunk):
-                units.append({"scenario": spec, "agents": [agent], "realizations": real[k:k + chunk],
-                              "seed": C.unit_seed(seed, 1, pi, ai, k), "trial0": k, "preset": preset,
-                              "extra": {"p": float(p), "map": "terrain"}})
-    parts = C.run_units(C.simulate_unit, units, jobs=jobs, dask=dask, progress=progress, desc="terrain")
-    records = sorted((r for part in parts for r in part),
-                     key=lambda r: (r["p"], r["trial"], AGENTS.index(r["agent"])))
+    rows, records = C.p_sweep("terrain", env, ps, AGENTS, PAPER, trials=trials, seed=seed, preset=preset,
+                              jobs=jobs, dask=dask, progress=progress, chunk=chunk, desc="terrain")
     C.write_trials(out, records)
-    summ = {(r["p"], r["agent"]): r for r in C.summarize(records, by=("p", "agent"))}
-    rows = []
-    for p in ps:
-        row = {"p": float(p)}
-        for ai, agent in enumerate(AGENTS):
-            s = summ[(float(p), agent)]
-            row[f"{key(agent)}_mean"], row[f"{key(agent)}_std"] = s["mean"], s["std"]
-            if float(p) in PAPER:
-                row[f"paper_{key(agent)}_mean"], row[f"paper_{key(agent)}_std"] = PAPER[float(p)][ai]
-        row["n_runs"] = summ[(float(p), "sp")]["n_runs"]
-        row["n_trials"] = summ[(float(p), "sp")]["n_trials"]
-        row["n_failed"] = sum(summ[(float(p), a)]["n_failed"] for a in AGENTS)
-        rows.append(row)
-    cols = [("p", "p", lambda x: f"{x:g}")]
-    for agent in AGENTS:
-        label = "SP" if agent == "sp" else agent.replace("lambda=", "λ = ")
-        cols += [(f"{key(agent)}_mean", f"{label} μ", C.fmt), (f"{key(agent)}_std", f"{label} σ", C.fmt)]
-    cols += [("n_runs", "Num. Runs", str)]
-    cols += [(f"paper_{key(a)}_mean", f"paper {('SP' if a == 'sp' else a.replace('lambda=', 'λ='))} μ", C.fmt)
-             for a in AGENTS]
+    cols = C.p_sweep_columns(AGENTS)
     scen = C.build_scenario("terrain", {**env, "p": float(max(ps) if len(ps) else 0.5)})
     ov = "; ".join(f"{o.meta.get('role')} at {tuple(o.meta['center_rc'])} radii {tuple(o.meta['radii'])}"
                    for o in scen.obstacles)

@@ -536,30 +536,48 @@ def los_pairs(h, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out):
     """
     H, W = h.shape
     symmetric = oh == th
-    n_off = (2 * H - 1) * (2 * W - 1)
-    for o in prange(n_off):
-        dr = o // (2 * W - 1) - (H - 1)
-        dc = o % (2 * W - 1) - (W - 1)
-        if symmetric and (dr < 0 or (dr == 0 and dc <= 0)):
-            continue
-        if not symmetric and dr == 0 and dc == 0:
-            continue
-        if abs(dr) <= 1 and abs(dc) <= 1:
-            for r0 in range(max(0, -dr), min(H, H - dr)):
-                for c0 in range(max(0, -dc), min(W, W - dc)):
-                    r1 = r0 + dr
-                    c1 = c0 + dc
-                    if h[r0, c0] == h[r0, c0] and h[r1, c1] == h[r1, c1]:
-                        out[r0 * W + c0, r1 * W + c1] = True
-                        if symmetric:
-                            out[r1 * W + c1, r0 * W + c0] = True
-            continue
-        if dr * dr * rsr2 + dc * dc * rsc2 > range2:
-            continue
-        _pairs_offset(h, dr, dc, oh, th, tol, kcurv, dr * dr * csr2 + dc * dc * csc2, symmetric, out)
+    # offsets of one half-plane (dr > 0, or dr == 0 < dc); the other half is
+    # their negatives, needed only when the heights make the test one-way
+    n_half = (W - 1) + (H - 1) * (2 * W - 1)
+    n_off = n_half if symmetric else 2 * n_half
+    # a fixed number of tasks, each taking every n_task-th offset: the work
+    # is balanced whatever the thread count, and each offset has one owner
+    n_task = 64
+    for task in prange(n_task):
+        for o in range(task, n_off, n_task):
+            _pairs_one(h, o, n_half, symmetric, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out)
     for i in prange(H * W):  # the observer's own cell
         if h[i // W, i % W] == h[i // W, i % W]:
             out[i, i] = True
+
+
+@njit(cache=True, nogil=True)
+def _pairs_one(h, o, n_half, symmetric, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, out):
+    """The pairs of offset number ``o`` (see :func:`los_pairs`)."""
+    H, W = h.shape
+    k = o if o < n_half else o - n_half
+    if k < W - 1:
+        dr = 0
+        dc = k + 1
+    else:
+        dr = 1 + (k - (W - 1)) // (2 * W - 1)
+        dc = (k - (W - 1)) % (2 * W - 1) - (W - 1)
+    if o >= n_half:
+        dr = -dr
+        dc = -dc
+    if abs(dr) <= 1 and abs(dc) <= 1:
+        for r0 in range(max(0, -dr), min(H, H - dr)):
+            for c0 in range(max(0, -dc), min(W, W - dc)):
+                r1 = r0 + dr
+                c1 = c0 + dc
+                if h[r0, c0] == h[r0, c0] and h[r1, c1] == h[r1, c1]:
+                    out[r0 * W + c0, r1 * W + c1] = True
+                    if symmetric:
+                        out[r1 * W + c1, r0 * W + c0] = True
+        return
+    if dr * dr * rsr2 + dc * dc * rsc2 > range2:
+        return
+    _pairs_offset(h, dr, dc, oh, th, tol, kcurv, dr * dr * csr2 + dc * dc * csc2, symmetric, out)
 
 
 @njit(cache=True, parallel=True)

@@ -454,6 +454,12 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
     kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
     node_of_cell = graph.node_of_cell()
     fwd_off, fwd_eid = _forward_edge_table(graph)
+    # rows come out sorted and complete (incident edges join always-visible
+    # neighbours) when nodes and edges are numbered in raster order
+    cell = rc[:, 0] * W + rc[:, 1]
+    ekey = graph.edges[:, 0] * graph.n_nodes + graph.edges[:, 1]
+    trusted = bool(len(fwd_off) and np.all(np.diff(cell) > 0) and np.all(np.diff(ekey) > 0)
+                   and np.all(fwd_off[:, 0] * W + fwd_off[:, 1] > 0))
     indptr = np.ascontiguousarray(graph.indptr)
     indices = np.ascontiguousarray(graph.indices)
     edge_id = np.ascontiguousarray(graph.edge_id)
@@ -473,7 +479,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         counts = np.zeros(len(obs), dtype=np.int64)
         buf = scratch(len(obs))
         orr, occ = np.ascontiguousarray(rc[obs, 0]), np.ascontiguousarray(rc[obs, 1])
-        graph_args = (node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf)
+        graph_args = (node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf)
         if model == "los":
             kernel = klos.los_serial if len(obs) == 1 else klos.los_block
             kernel(h, obs, orr, occ, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2,
@@ -522,7 +528,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
             counts = np.zeros(len(obs), dtype=np.int64)
             buf = scratch(len(obs))
             klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid,
-                                 counts, buf)
+                                 trusted, counts, buf)
             return counts, _flatten(buf, counts)
 
     starts = range(0, n, bsize)
@@ -558,6 +564,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         del c
     # rows arrive sorted, unique and with the incident edges: no sparse sum needed
     mat = sp.csr_array((np.ones(nnz, dtype=bool), idx, ptr), shape=(n, e))
+    mat.has_canonical_format = True  # observer_row's rows are sorted and unique
     return Visibility(n, e, matrix=mat, meta=meta)
 
 

@@ -75,18 +75,23 @@ def collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out):
 
 
 @njit(cache=True, nogil=True)
-def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, out):
+def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid,
+                 trusted, out):
     """One visibility row into ``out`` (sorted, unique, incident edges of ``u0`` added).
 
     With a forward-edge table (``fwd_off`` non-empty) the edges are read from
     it, else from the CSR arcs.  On a grid graph numbered in raster order the
     collected ids are already sorted and hold the incident edges (the 8
-    neighbours are always visible), so the sort only runs for other graphs.
+    neighbours are always visible); ``trusted`` says the caller has checked
+    that, and skips the checks.  Otherwise they run, and the sort only when
+    needed.
     """
     if fwd_off.shape[0] > 0:
         n = collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out)
     else:
         n = collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id, out)
+    if trusted:
+        return n
     ordered = True
     for i in range(1, n):
         if out[i] <= out[i - 1]:

@@ -165,7 +165,7 @@ def gate_window(h, r0, c0, thr, rsr2, rsc2, range2, rlo, clo, out):
 
 @njit(cache=True, parallel=True)
 def gate_block(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
-               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
+               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Visible edges of many observers at once (``prange``; one row of ``buf`` each)."""
     H, W = h.shape
     for b in prange(len(obs_r)):
@@ -178,12 +178,12 @@ def gate_block(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         gate_window(h, r0, c0, h[r0, c0] + oh + tol, rsr2, rsc2, range2, rlo, clo, vis)
         counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, buf[b])
+                                 fwd_off, fwd_eid, trusted, buf[b])
 
 
 @njit(cache=True, nogil=True)
 def gate_serial(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
-               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
+               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Like :func:`gate_block` without threads: for single on-demand rows (no thread-pool start-up)."""
     H, W = h.shape
     for b in range(len(obs_r)):
@@ -196,7 +196,7 @@ def gate_serial(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         gate_window(h, r0, c0, h[r0, c0] + oh + tol, rsr2, rsc2, range2, rlo, clo, vis)
         counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, buf[b])
+                                 fwd_off, fwd_eid, trusted, buf[b])
 
 
 @njit(cache=True, parallel=True)

@@ -351,7 +351,7 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
 
 @njit(cache=True, parallel=True)
 def los_block(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
-              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
+              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Visible edges of many observers at once (``prange``; one row of ``buf`` each).
 
     Observer ``b`` at ``(obs_r[b], obs_c[b])`` looks over the window of
@@ -369,12 +369,12 @@ def los_block(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, 
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
         counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, buf[b])
+                                 fwd_off, fwd_eid, trusted, buf[b])
 
 
 @njit(cache=True, nogil=True)
 def los_serial(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
-              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, counts, buf):
+              node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Like :func:`los_block` without threads: for single on-demand rows (no thread-pool start-up)."""
     H, W = h.shape
     for b in range(len(obs_r)):
@@ -387,7 +387,7 @@ def los_serial(h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2,
         vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
         los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
         counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, buf[b])
+                                 fwd_off, fwd_eid, trusted, buf[b])
 
 
 @njit(cache=True, parallel=True)
@@ -582,14 +582,14 @@ def _pairs_one(h, o, n_half, symmetric, oh, th, tol, kcurv, csr2, csc2, rsr2, rs
 
 @njit(cache=True, parallel=True)
 def rows_from_pairs(pairs, H, W, obs, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid,
-                    counts, buf):
+                    trusted, counts, buf):
     """Visibility rows of the nodes ``obs`` from an all-pairs cell matrix."""
     for b in prange(len(obs)):
         u = obs[b]
         o = node_rc[u, 0] * W + node_rc[u, 1]
         vis = pairs[o].reshape((H, W))
         counts[b] = observer_row(vis, 0, 0, u, node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, buf[b])
+                                 fwd_off, fwd_eid, trusted, buf[b])
 
 
 def earth_curvature_coefficient(refraction, radius=6371008.8):

@@ -20,12 +20,12 @@ bridge) gets exactly that, > 1.
 
 from __future__ import annotations
 
-import math
 import weakref
 
 import numpy as np
 
 from .._kernels import shortest as _k
+from .._validation import check_finite_nonneg
 from .sampling import PathTree
 
 NORMALIZATIONS = ("paper", "code")
@@ -234,10 +234,4 @@ def path_reward(path, graph, visibility, utility, lam, observed=None) -> float:
 
 def check_lambda(lam) -> float:
     """``lam`` as a finite float >= 0."""
-    try:
-        v = float(lam)
-    except (TypeError, ValueError):
-        raise ValueError(f"lambda must be a number, got {lam!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"lambda must be finite and >= 0, got {lam!r}")
-    return v
+    return check_finite_nonneg(lam, "lambda")

@@ -140,6 +140,8 @@ def incident_matrix(graph):
 
 #: Visibility models: ``"los"`` (GIS line of sight) and ``"gate"`` (the paper's).
 MODELS = ("los", "gate")
+#: ``viewshed`` methods for ``los``: exact, and two approximations (horizon sweep, R2 rays).
+METHODS = ("exact", "sweep", "r2")
 #: Units of ``max_range``: cell steps (default) or the units of ``cell_size``.
 RANGE_UNITS = ("cells", "m")
 #: Mean Earth radius (metres) used for the curvature correction.
@@ -188,12 +190,16 @@ def _check_model_options(model, target_height, curvature):
         raise ValueError("curvature only applies to model 'los' (gate compares raw heights)")
 
 
-def _grid_heights(heights, valid):
-    """float64 copy-on-need of ``heights`` with NaN wherever there is no data."""
+def _grid_heights(heights, valid, with_max=False):
+    """float64 copy-on-need of ``heights`` with NaN wherever there is no data.
+
+    ``with_max``: also return the largest finite ``|height|`` (for the tolerance),
+    found by the same pass that looks for infinities.
+    """
     from ._kernels import scan_heights
 
     h = as_float_grid(heights, "heights")
-    bad, _ = scan_heights(h)
+    bad, hmax = scan_heights(h)
     if bad >= 0:
         r, c = divmod(int(bad), h.shape[1])
         raise ValueError(f"heights holds an infinite value at (row {r}, col {c})")
@@ -207,7 +213,9 @@ def _grid_heights(heights, valid):
             r, c = np.argwhere(bad)[0]
             raise ValueError(f"heights is NaN at (row {r}, col {c}) where valid says there is data")
         h = np.where(v, h, np.nan)  # a new array: the caller's is never touched
-    return h
+        if with_max:  # the masked-out heights must not set the tolerance
+            hmax = float(scan_heights(h)[1])
+    return (h, float(hmax)) if with_max else h
 
 
 def _tolerance(h):
@@ -259,12 +267,16 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
     valid : array_like of bool, shape (H, W), optional
         False marks nodata (heights there are ignored).
     range_units : {"cells", "m"}
-    method : {"exact", "sweep"}
+    method : {"exact", "sweep", "r2"}
         ``los`` only.  ``"exact"`` (default) tests every cell's own sight
-        line.  ``"sweep"`` is Franklin & Ray's R2: one ray to each border
+        line.  The other two are **approximations** (docs/visibility.md gives
+        their agreement with ``"exact"`` and with GDAL):  ``"sweep"`` is a
+        one-pass horizon sweep in the style of GDAL's (Wang et al. 2000):
+        each cell's horizon is interpolated from the two cells nearer the
+        observer that its sight line passes between -- O(1) work per cell,
+        the fastest.  ``"r2"`` is Franklin & Ray's R2: one ray to each border
         cell, every cell judged by the ray passing nearest its centre --
-        O(cells) and much faster on large grids, but an approximation
-        (docs/visibility.md gives its agreement with ``"exact"``).
+        slower than ``"sweep"``, a little closer to exact.
         :func:`build` always uses the exact kernels.
 
     Returns
@@ -290,13 +302,13 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
            [1, 1, 1, 0, 0]])
     """
     from ._kernels.gate import gate_window
-    from ._kernels.los import los_sweep, los_window, los_window_parallel
+    from ._kernels.los import los_horizon, los_sweep, los_window, los_window_parallel
 
     _check_model(model)
-    if method not in ("exact", "sweep"):
-        raise ValueError(f"unknown method {method!r}; choose 'exact' or 'sweep'")
-    if method == "sweep" and model != "los":
-        raise ValueError("method='sweep' applies to model 'los' only (gate is exact and fast)")
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {METHODS}")
+    if method != "exact" and model != "los":
+        raise ValueError(f"method={method!r} applies to model 'los' only (gate is exact and fast)")
     oh = check_finite_nonneg(observer_height, "observer_height")
     th = check_finite_nonneg(target_height, "target_height")
     range_ = _check_range(max_range, range_units)
@@ -305,7 +317,7 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
     if not math.isfinite(refraction):
         raise ValueError(f"refraction must be finite, got {refraction!r}")
     _check_model_options(model, th, curvature)
-    h = _grid_heights(heights, valid)
+    h, hmax = _grid_heights(heights, valid, with_max=True)
     H, W = h.shape
     r0, c0 = _check_observer(h, row, col)
     rs = cs if range_units == "m" else (1.0, 1.0)
@@ -315,20 +327,25 @@ def viewshed(heights, row, col, *, model="los", observer_height=0.0, target_heig
     else:
         rlo, rhi = max(0, r0 - half[0]), min(H, r0 + half[0] + 1)
         clo, chi = max(0, c0 - half[1]), min(W, c0 + half[1] + 1)
-    win = np.zeros((rhi - rlo, chi - clo), dtype=bool)
-    tol = _tolerance(h)
+    whole = (rhi - rlo, chi - clo) == (H, W)
+    # the kernels write every cell of their window: no zero fill needed there
+    out = np.empty((H, W), dtype=bool) if whole else np.zeros((H, W), dtype=bool)
+    win = out if whole else np.empty((rhi - rlo, chi - clo), dtype=bool)
+    tol = TOLERANCE * max(1.0, hmax)
     range2 = range_ * range_
     if model == "los":
         kc = (1.0 - refraction) / (2.0 * EARTH_RADIUS) if curvature else 0.0
         if method == "sweep":
+            kernel = los_horizon
+        elif method == "r2":
             kernel = los_sweep
         else:
             kernel = los_window_parallel if win.size >= _PARALLEL_CELLS else los_window
         kernel(h, r0, c0, oh, th, tol, kc, cs[0] ** 2, cs[1] ** 2, rs[0] ** 2, rs[1] ** 2, range2, rlo, clo, win)
     else:
         gate_window(h, r0, c0, h[r0, c0] + oh + tol, rs[0] ** 2, rs[1] ** 2, range2, rlo, clo, win)
-    out = np.zeros((H, W), dtype=bool)
-    out[rlo:rhi, clo:chi] = win
+    if not whole:
+        out[rlo:rhi, clo:chi] = win
     return out
 
 

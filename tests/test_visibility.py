@@ -304,48 +304,55 @@ def test_build_bad_inputs():
         build(t, g, lazy="yes")
 
 
-# -- the approximate R2 sweep (viewshed(method="sweep")) -------------------------
+# -- the approximations (viewshed(method="sweep") horizon sweep, method="r2" rays) ---
 
+APPROX = ["sweep", "r2"]
+
+
+@pytest.mark.parametrize("method", APPROX)
 @pytest.mark.parametrize("where", [(0, 0), (4, 6), (8, 10), (0, 9)])
-def test_sweep_is_exact_on_simple_terrain(where):
+def test_approximations_are_exact_on_simple_terrain(where, method):
     r, c = np.indices((9, 11))
     terrains = {"flat": np.zeros((9, 11)), "cone": 20.0 - np.hypot(r - 4, c - 6)}
     for name, z in terrains.items():
         if name == "cone" and where != (4, 6):
             continue
         exact = viewshed(z, *where)
-        np.testing.assert_array_equal(viewshed(z, *where, method="sweep"), exact, err_msg=name)
-        np.testing.assert_array_equal(viewshed(z, *where, method="sweep", max_range=3.5),
+        np.testing.assert_array_equal(viewshed(z, *where, method=method), exact, err_msg=name)
+        np.testing.assert_array_equal(viewshed(z, *where, method=method, max_range=3.5),
                                       viewshed(z, *where, max_range=3.5), err_msg=name)
 
 
-def test_sweep_wall():
-    # in front of the wall and behind it the sweep is right; on the wall face it may
-    # differ: a nearby ray can cross the wall line before reaching a wall cell's centre
+@pytest.mark.parametrize("method", APPROX)
+def test_approximations_wall(method):
+    # in front of the wall and behind it the approximations are right; on the wall face they
+    # may differ (a nearby ray, or an interpolated horizon, can cross the wall line first)
     z = np.zeros((9, 11))
     z[:, 8] = 30.0
     for where in [(4, 6), (0, 0), (8, 3)]:
-        v = viewshed(z, *where, method="sweep")
+        v = viewshed(z, *where, method=method)
         assert v[:, :8].all() and not v[:, 9:].any()
 
 
-def test_sweep_mostly_agrees_with_exact_on_rough_terrain():
+@pytest.mark.parametrize("method, min_agree, min_iou", [("sweep", 0.97, 0.8), ("r2", 0.97, 0.8)])
+def test_approximations_mostly_agree_with_exact_on_rough_terrain(method, min_agree, min_iou):
     rng = np.random.default_rng(3)
     z = np.cumsum(np.cumsum(rng.normal(0, 1, (60, 70)), axis=0), axis=1) * 0.1
     agree, iou = [], []
     for r0, c0 in zip(rng.integers(0, 60, 8), rng.integers(0, 70, 8)):
         a = viewshed(z, r0, c0, observer_height=1.0)
-        b = viewshed(z, r0, c0, observer_height=1.0, method="sweep")
+        b = viewshed(z, r0, c0, observer_height=1.0, method=method)
         agree.append((a == b).mean())
         iou.append((a & b).sum() / (a | b).sum())
-    assert np.mean(agree) > 0.97 and np.mean(iou) > 0.8
+    assert np.mean(agree) > min_agree and np.mean(iou) > min_iou
 
 
 def test_sweep_bad_arguments():
     with pytest.raises(ValueError, match="unknown method 'fast'"):
         viewshed(np.zeros((3, 3)), 0, 0, method="fast")
-    with pytest.raises(ValueError, match="method='sweep' applies to model 'los' only"):
-        viewshed(np.zeros((3, 3)), 0, 0, model="gate", method="sweep")
+    for method in APPROX:
+        with pytest.raises(ValueError, match=f"method='{method}' applies to model 'los' only"):
+            viewshed(np.zeros((3, 3)), 0, 0, model="gate", method=method)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -379,10 +386,11 @@ def test_parallel_paths_match_serial_and_do_not_depend_on_threads():
             for threads in (1, numba.config.NUMBA_NUM_THREADS):
                 numba.set_num_threads(threads)
                 got[threads] = (viewshed(z, r0, c0, observer_height=1.0),
+                                viewshed(z, r0, c0, observer_height=1.0, method="r2"),
                                 viewshed(z, r0, c0, observer_height=1.0, method="sweep"))
             a, b = got.values()
             np.testing.assert_array_equal(a[0], serial)
-            np.testing.assert_array_equal(a[0], b[0])
-            np.testing.assert_array_equal(a[1], b[1])
+            for x, y in zip(a, b):
+                np.testing.assert_array_equal(x, y)
     finally:
         numba.set_num_threads(old)

@@ -596,3 +596,108 @@ def earth_curvature_coefficient(refraction, radius=6371008.8):
     """``(1 - refraction) / (2 R)``: metres of drop per squared metre of distance."""
     return (1.0 - refraction) / (2.0 * radius)
 
+
+
+@njit(cache=True, nogil=True)
+def los_horizon(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, out):
+    """*Approximate* ``los`` viewshed in one pass over the cells (Wang-style horizon sweep).
+
+    Each quadrant is walked row by row outwards from the observer, each row
+    outwards along its columns.  Every cell keeps a *horizon*: the steepest
+    terrain slope (per unit of its major-axis distance ``D``) on the way
+    from the observer to it.  A cell's incoming horizon is interpolated
+    linearly between the two cells nearer the observer that its sight line
+    passes between on the previous major line (one cell on axes and
+    diagonals), exactly where the exact kernel's crossing on that line sits;
+    the cell is visible when its own sight-line slope is not below it, and
+    its horizon is then the larger of the two.  O(1) work per cell, one
+    scratch grid; nothing along the sight line itself is sampled, so it is
+    an approximation of :func:`los_target` (exact on axes and diagonals up
+    to the crossings between cells, see docs/visibility.md).
+
+    Arguments as :func:`los_window`; the whole window ``out`` is written.
+    """
+    wh, ww = out.shape
+    ze = h[r0, c0] + oh
+    n = max(wh, ww) + 1
+    inv = np.empty(n)
+    inv[0] = 0.0
+    for k in range(1, n):
+        inv[k] = 1.0 / k
+    S = np.empty((wh, ww))
+    i0 = r0 - rlo
+    j0 = c0 - clo
+    for q in range(4):
+        sr = 1 if q < 2 else -1
+        sc = 1 if q % 2 == 0 else -1
+        alim = wh - 1 - i0 if sr > 0 else i0
+        blim = ww - 1 - j0 if sc > 0 else j0
+        for a in range(alim + 1):
+            i = i0 + sr * a
+            r = rlo + i
+            ip = i - sr
+            ar2 = a * a * csr2
+            rr2 = a * a * rsr2
+            if a <= 1:
+                # the observer's 8 neighbours (visible; horizon = own slope), then
+                # the rest of rows 0 and 1, all in the column-major octant
+                for b in range(blim + 1):
+                    j = j0 + sc * b
+                    z = h[r, clo + j]
+                    d2m = ar2 + b * b * csc2
+                    if b <= 1:
+                        if z != z:
+                            out[i, j] = False
+                            S[i, j] = -np.inf
+                        else:
+                            out[i, j] = True
+                            S[i, j] = z - kcurv * d2m - ze - tol
+                        continue
+                    jp = j - sc
+                    sp = S[i, jp]
+                    if a == 1:
+                        sp += (a * inv[b]) * (S[ip, jp] - sp)
+                    if z != z:
+                        out[i, j] = False
+                        S[i, j] = sp
+                        continue
+                    zc = z - kcurv * d2m - ze
+                    out[i, j] = (not sp > (zc + th) * inv[b]) and rr2 + b * b * rsc2 <= range2
+                    sb = (zc - tol) * inv[b]
+                    S[i, j] = sb if sb > sp else sp
+                continue
+            ia = inv[a]
+            # row-major octant, b = 0 .. min(a, blim): from the previous row only
+            for b in range(min(a, blim) + 1):
+                j = j0 + sc * b
+                if b == 0:
+                    sp = S[ip, j]
+                elif b == a:
+                    sp = S[ip, j - sc]
+                else:
+                    s1 = S[ip, j]
+                    sp = s1 + (b * ia) * (S[ip, j - sc] - s1)
+                z = h[r, clo + j]
+                if z != z:
+                    out[i, j] = False
+                    S[i, j] = sp
+                    continue
+                zc = z - kcurv * (ar2 + b * b * csc2) - ze
+                out[i, j] = (not sp > (zc + th) * ia) and rr2 + b * b * rsc2 <= range2
+                sb = (zc - tol) * ia
+                S[i, j] = sb if sb > sp else sp
+            # column-major octant, b = a+1 .. blim: previous column of this row and the row before
+            for b in range(a + 1, blim + 1):
+                j = j0 + sc * b
+                jp = j - sc
+                s1 = S[i, jp]
+                sp = s1 + (a * inv[b]) * (S[ip, jp] - s1)
+                z = h[r, clo + j]
+                if z != z:
+                    out[i, j] = False
+                    S[i, j] = sp
+                    continue
+                zc = z - kcurv * (ar2 + b * b * csc2) - ze
+                out[i, j] = (not sp > (zc + th) * inv[b]) and rr2 + b * b * rsc2 <= range2
+                sb = (zc - tol) * inv[b]
+                S[i, j] = sb if sb > sp else sp

@@ -170,6 +170,37 @@ def test_gate_matches_reference(t, oh, max_range):
     np.testing.assert_array_equal(got, ref_gate(h, r0, c0, oh, max_range))
 
 
+def _on_axis_or_diagonal(shape, r0, c0):
+    r, c = np.indices(shape)
+    dr, dc = r - r0, c - c0
+    return (dr == 0) | (dc == 0) | (abs(dr) == abs(dc))
+
+
+@SETTINGS
+@given(terrains(max_side=9), heights, heights, ranges, st.booleans())
+def test_sweep_is_exact_on_axes_and_diagonals(t, oh, th, max_range, curved):
+    # The horizon sweep (method="sweep") is an approximation, but along the 8 axis and
+    # diagonal rays every crossing of the exact rule is a cell centre and each cell's
+    # horizon comes from the one cell before it: there it must be exact.  Elsewhere it
+    # must keep the rules every model keeps (neighbours seen, nodata and out-of-range not).
+    h, r0, c0 = t
+    kw = dict(observer_height=oh, target_height=th, max_range=max_range)
+    if curved:
+        h = h * 5.0
+        kw.update(cell_size=(2000.0, 1500.0), curvature=True)
+    got = viewshed(h, r0, c0, method="sweep", **kw)
+    want = ref_los(h, r0, c0, **kw)
+    line = _on_axis_or_diagonal(h.shape, r0, c0)
+    np.testing.assert_array_equal(got[line], want[line])
+    r, c = np.indices(h.shape)
+    ring = (abs(r - r0) <= 1) & (abs(c - c0) <= 1) & ~np.isnan(h)
+    assert got[ring].all()
+    assert not got[np.isnan(h)].any()
+    if max_range is not None:
+        far = (r - r0) ** 2 + (c - c0) ** 2 > max_range ** 2
+        assert not got[far & ~ring].any()
+
+
 @settings(max_examples=100, deadline=None)
 @given(terrains(max_side=6), st.sampled_from([(1.0, 1.0), (30.0, 20.0), (2.5, 4.0)]), ranges)
 def test_range_in_metres_matches_reference(t, cell_size, max_range):

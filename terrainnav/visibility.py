@@ -33,9 +33,14 @@ class Visibility:
         Computes one node's visible edge ids on demand (results are cached).
     meta : dict, optional
         How it was built (model, observer height, range...), saved in map files.
+    canonical : bool, optional
+        The caller guarantees ``matrix`` is a bool CSR array with sorted,
+        unique indices and no explicit zeros (as :func:`build` assembles it):
+        it is kept as given, skipping the normalisation passes.
     """
 
-    def __init__(self, n_nodes: int, n_edges: int, *, matrix=None, row_fn=None, meta=None):
+    def __init__(self, n_nodes: int, n_edges: int, *, matrix=None, row_fn=None, meta=None,
+                 canonical: bool = False):
         if (matrix is None) == (row_fn is None):
             raise ValueError("give exactly one of matrix and row_fn")
         self.n_nodes = int(n_nodes)
@@ -45,9 +50,12 @@ class Visibility:
         self._cache: dict[int, np.ndarray] = {}
         self._matrix = None
         if matrix is not None:
-            m = sp.csr_array(matrix, dtype=bool)
+            m = matrix if canonical else sp.csr_array(matrix, dtype=bool)
             if m.shape != (self.n_nodes, self.n_edges):
                 raise ValueError(f"visibility matrix has shape {m.shape}, expected {(self.n_nodes, self.n_edges)}")
+            if canonical:
+                self._matrix = m
+                return
             m.sum_duplicates()
             m.sort_indices()
             m.eliminate_zeros()
@@ -362,19 +370,6 @@ def _check_observer(h, row, col):
     return r0, c0
 
 
-def _flatten(buf, counts):
-    """The rows ``buf[b, :counts[b]]`` one after another (``buf``'s dtype)."""
-    from ._kernels import compact_rows
-
-    if len(counts) == 1:  # an on-demand row: no thread pool for one copy
-        return buf[0, :counts[0]].copy()
-    offsets = np.zeros(len(counts), dtype=np.int64)
-    np.cumsum(counts[:-1], out=offsets[1:])
-    out = np.empty(int(counts.sum()), dtype=buf.dtype)
-    compact_rows(buf, counts, offsets, out)
-    return out
-
-
 def _forward_edge_table(graph):
     """``(offsets (K, 2), table (H, W, K))`` of a graph whose edges join 8-neighbour cells.
 
@@ -504,7 +499,7 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         else:
             kernel = kgate.gate_serial if len(obs) == 1 else kgate.gate_block
             kernel(h, obs, orr, occ, oh, tol, rs[0] ** 2, rs[1] ** 2, range2, half_r, half_c, *graph_args)
-        return counts, _flatten(buf, counts)
+        return counts, buf
 
     max_deg = int(np.diff(indptr).max()) if n else 0
     cells = min(H, 2 * half_r + 1) * min(W, 2 * half_c + 1)
@@ -531,7 +526,8 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
 
     if lazy:
         def row_fn(v):
-            return block([v])[1]
+            counts, buf = block([v])
+            return buf[0, :counts[0]].copy()
         return Visibility(n, e, row_fn=row_fn, meta=meta)
 
     pairs = None
@@ -546,7 +542,9 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
             buf = scratch(len(obs))
             klos.rows_from_pairs(pairs, H, W, obs, node_of_cell, rc, indptr, indices, edge_id, fwd_off, fwd_eid,
                                  trusted, counts, buf)
-            return counts, _flatten(buf, counts)
+            return counts, buf
+
+    from ._kernels import compact_rows
 
     starts = range(0, n, bsize)
     bar = None
@@ -554,35 +552,40 @@ def build(terrain, graph, *, model="gate", observer_height=0.0, max_range=None, 
         from tqdm.auto import tqdm
         bar = tqdm(total=n, desc=f"visibility ({model})", unit="node")
     all_counts = np.zeros(n, dtype=np.int64)
-    chunks = []
+    # each block's rows are compacted straight into the final index array,
+    # sized from the rows so far (+25 %) and regrown only if that falls short;
+    # its unused tail is never written (so never paged in) and is cut off below
+    idx = np.empty(0, dtype=buf_dtype)
+    pos = 0
     try:
         for s0 in starts:
             obs = np.arange(s0, min(n, s0 + bsize))
-            counts, ids = block(obs)
+            counts, buf = block(obs)
             all_counts[obs] = counts
-            chunks.append(ids)
+            m = int(counts.sum())
+            if pos + m > len(idx):
+                done = s0 + len(obs)
+                grown = np.empty(max(pos + m, int((pos + m) / done * n * 1.25) + 1024), dtype=buf_dtype)
+                grown[:pos] = idx[:pos]
+                idx = grown
+            offsets = np.zeros(len(counts), dtype=np.int64)
+            np.cumsum(counts[:-1], out=offsets[1:])
+            compact_rows(buf, counts, offsets, idx[pos:pos + m])
+            pos += m
             if bar is not None:
                 bar.update(len(obs))
     finally:
         if bar is not None:
             bar.close()
-    # one copy of the indices at a time (chunks are freed as they are copied);
-    # int32 whenever the ids and the entry count fit
-    nnz = int(all_counts.sum())
+    nnz = pos
     itype = np.int32 if max(nnz, e) < 2**31 else np.int64
     ptr = np.zeros(n + 1, dtype=itype)
     np.cumsum(all_counts, out=ptr[1:])
-    idx = np.empty(nnz, dtype=itype)
-    pos = 0
-    while chunks:
-        c = chunks.pop(0)
-        idx[pos:pos + len(c)] = c
-        pos += len(c)
-        del c
+    idx = idx[:nnz] if idx.dtype == itype else idx[:nnz].astype(itype)
     # rows arrive sorted, unique and with the incident edges: no sparse sum needed
     mat = sp.csr_array((np.ones(nnz, dtype=bool), idx, ptr), shape=(n, e))
     mat.has_canonical_format = True  # observer_row's rows are sorted and unique
-    return Visibility(n, e, matrix=mat, meta=meta)
+    return Visibility(n, e, matrix=mat, meta=meta, canonical=True)
 
 
 #: ``terrainnav.build_visibility``

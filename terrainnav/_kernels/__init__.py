@@ -58,19 +58,32 @@ def collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out):
     wh, ww = vis.shape
     K = fwd_off.shape[0]
     n = 0
-    for i in range(wh):
-        for j in range(ww):
-            if not vis[i, j]:
-                continue
-            for k in range(K):
-                e = fwd_eid[rlo + i, clo + j, k]
-                if e < 0:
-                    continue
-                vi = i + fwd_off[k, 0]
-                vj = j + fwd_off[k, 1]
-                if 0 <= vi < wh and 0 <= vj < ww and vis[vi, vj]:
-                    out[n] = e
-                    n += 1
+    # the window read 8 cells at a time: runs of invisible cells are skipped a
+    # word at a time (cells are still visited in raster order)
+    flat = vis.ravel()
+    nw = flat.size // 8
+    words = flat[:nw * 8].view(np.uint64)
+    for w in range(nw + 1):
+        if w < nw and words[w] == 0:
+            continue
+        f0 = 8 * w
+        i = f0 // ww
+        j = f0 - i * ww
+        for f in range(f0, min(f0 + 8, flat.size)):
+            if flat[f]:
+                for k in range(K):
+                    e = fwd_eid[rlo + i, clo + j, k]
+                    if e < 0:
+                        continue
+                    vi = i + fwd_off[k, 0]
+                    vj = j + fwd_off[k, 1]
+                    if 0 <= vi < wh and 0 <= vj < ww and vis[vi, vj]:
+                        out[n] = e
+                        n += 1
+            j += 1
+            if j == ww:
+                j = 0
+                i += 1
     return n
 
 

@@ -233,6 +233,39 @@ def test_build_matches_brute_force(model, connectivity, seed):
         np.testing.assert_array_equal(vis.counts(), [len(r) for r in want])
 
 
+@pytest.mark.parametrize("model", MODELS)
+def test_build_in_many_small_blocks_regrows_its_index_array(model, monkeypatch):
+    # blocks of 3 observers; the first rows (a pit: each sees little) under-estimate the
+    # rest (a plain: each sees everything), so the index array must grow mid-build
+    import scipy.sparse as sp
+    import terrainnav.visibility as V
+    z = np.zeros((6, 7))
+    z[:2] = -50.0
+    z[:2, ::2] = -20.0
+    t = Terrain.from_array(z)
+    g = grid_graph(t, 8)
+    cap = g.n_edges + 8
+    monkeypatch.setattr(V, "_BUF_BYTES", 3 * cap * 4)
+    want = brute_force_rows(t, g, model=model)
+    vis = build(t, g, model=model, lazy=False)
+    m = vis.matrix()
+    assert m.has_canonical_format
+    ref = sp.csr_array((np.ones(sum(map(len, want)), bool), np.concatenate(want),
+                        np.cumsum([0] + [len(r) for r in want])), shape=m.shape)
+    assert (m != ref).nnz == 0
+    for v in range(g.n_nodes):
+        np.testing.assert_array_equal(vis.row(v), want[v])
+
+
+def test_canonical_visibility_keeps_the_given_matrix():
+    import scipy.sparse as sp
+    m = sp.csr_array((np.ones(3, bool), np.array([0, 2, 1]), np.array([0, 2, 3])), shape=(2, 3))
+    vis = Visibility(2, 3, matrix=m, canonical=True)
+    assert vis.matrix() is m and vis.row(0).tolist() == [0, 2] and vis.row(1).tolist() == [1]
+    with pytest.raises(ValueError, match="expected"):
+        Visibility(3, 3, matrix=m, canonical=True)
+
+
 def test_build_incident_edges_always_included_and_meta():
     t = Terrain.from_array([[0.0, 9.0, 0.0], [9.0, 0.0, 9.0], [0.0, 9.0, 0.0]])
     g = grid_graph(t, 8)

@@ -15,7 +15,9 @@ gdal     ``los`` vs GDAL ``ViewshedGenerate`` on the full Jacksboro DEM, 25
          observers: cell agreement and IoU of the visible sets.
 allnode  every node of the 64x64 Jacksboro grid: ``build(model="los")`` vs a
          GDAL per-observer loop vs xarray-spatial; ``gate`` vs ``los``.
-single   one ``los`` viewshed on the full 344x403 DEM vs GDAL.
+single   one ``los`` viewshed on the full 344x403 DEM vs GDAL: exact, the
+         approximate horizon sweep (``method="sweep"``) and R2 rays
+         (``method="r2"``); wrapper vs kernel; agreement/IoU with exact and GDAL.
 build    ``build`` on a 512x512 resampling, max_range 50 cells: what
          ``lazy=None`` picks, the on-demand cost per visited node, and (with
          ``--full-512``) the full matrix's seconds and peak memory (a child process).
@@ -254,40 +256,65 @@ def section_allnode(gdal):
         print(f"ratio xarray-spatial / build(los, {OBSERVER_HEIGHT} m / {TARGET_HEIGHT} m) = {t_xall / t_los:.0f}")
 
 
+def _iou(a, b):
+    return (a & b).sum() / max(1, (a | b).sum())
+
+
 def section_single(gdal):
     print("\n== one los viewshed on the full 344x403 DEM ==")
+    from terrainnav._kernels.los import los_horizon, los_sweep, los_window_parallel
+    from terrainnav.visibility import TOLERANCE
     z, _ = jacksboro()
-    r, c = z.shape[0] // 2, z.shape[1] // 2
-    viewshed(z, r, c, observer_height=OBSERVER_HEIGHT)
-    t_ours, a = best(lambda: viewshed(z, r, c, observer_height=OBSERVER_HEIGHT), 7, "s1")
-    print(f"viewshed(model='los') at the centre: {1e3 * t_ours:.2f} ms, {cpu('s1')} ({a.sum()} cells visible)")
+    H, W = z.shape
+    r, c = H // 2, W // 2
     obs = observers(z, 10, seed=2)
-    t_ours10, _ = best(lambda: [viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT) for rr, cc in obs], 3)
-    print(f"viewshed(model='los'), 10 random observers: {1e3 * t_ours10 / 10:.2f} ms each")
+    gv = None
     if gdal is not None:
         gv = GdalViewshed(gdal, z)
         gv(r, c)
-        t_g, b = best(lambda: gv(r, c), 7, "g1")
-        t_g10, _ = best(lambda: [gv(rr, cc) for rr, cc in obs], 3)
-        print(f"GDAL at the centre: {1e3 * t_g:.2f} ms, {cpu('g1')} ({b.sum()} cells visible); "
-              f"10 random observers: {1e3 * t_g10 / 10:.2f} ms each")
-        print(f"ours / GDAL: centre {t_ours / t_g:.1f}x, random observers {t_ours10 / t_g10:.1f}x")
-    viewshed(z, r, c, observer_height=OBSERVER_HEIGHT, method="sweep")
-    t_sw, sw = best(lambda: viewshed(z, r, c, observer_height=OBSERVER_HEIGHT, method="sweep"), 7, "sw")
-    t_sw10, _ = best(lambda: [viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT, method="sweep")
-                              for rr, cc in obs], 3)
-    print(f"viewshed(method='sweep', approximate R2) at the centre: {1e3 * t_sw:.2f} ms, {cpu('sw')}; "
-          f"10 random observers: {1e3 * t_sw10 / 10:.2f} ms each")
-    if gdal is not None:
-        print(f"sweep / GDAL: centre {t_sw / t_g:.1f}x, random observers {t_sw10 / t_g10:.1f}x")
-    agree, iou = [], []
+    rows = []
+    kernels = {"exact": los_window_parallel, "sweep": los_horizon, "r2": los_sweep}
+    h = np.ascontiguousarray(z, dtype=np.float64)
+    tol = TOLERANCE * max(1.0, float(np.abs(h).max()))
+    win = np.empty(z.shape, bool)
+    # interleaved, so every method and GDAL see the same load
+    for method in ("sweep", "r2", "exact"):
+        kw = dict(observer_height=OBSERVER_HEIGHT, method=method)
+        viewshed(z, r, c, **kw)
+        rep = 5 if method == "exact" else 15
+        t_c, a = best(lambda: viewshed(z, r, c, **kw), rep, method)
+        t_k, _ = best(lambda: kernels[method](h, r, c, OBSERVER_HEIGHT, 0.0, tol, 0.0, 1.0, 1.0, 1.0, 1.0,
+                                              np.inf, 0, 0, win), rep, method + "k")
+        t_10, _ = best(lambda: [viewshed(z, rr, cc, **kw) for rr, cc in obs], 3)
+        line = (f"viewshed(method={method!r}{', approximate' if method != 'exact' else ''}): centre "
+                f"{1e3 * t_c:.2f} ms, {cpu(method)} (kernel alone {1e3 * t_k:.2f} ms, wrapper "
+                f"{1e3 * (t_c - t_k):.2f} ms; {a.sum()} cells visible); 10 random observers "
+                f"{1e3 * t_10 / 10:.2f} ms each")
+        if gv is not None:
+            t_g, b = best(lambda: gv(r, c), 15, "g1")
+            t_g10, _ = best(lambda: [gv(rr, cc) for rr, cc in obs], 3)
+            rows.append((method, t_c / t_g, t_10 / t_g10))
+            line += (f"\n  GDAL right after: centre {1e3 * t_g:.2f} ms, {cpu('g1')} ({b.sum()} visible); "
+                     f"10 random {1e3 * t_g10 / 10:.2f} ms each -> ours/GDAL centre {t_c / t_g:.2f}x, "
+                     f"random {t_10 / t_g10:.2f}x")
+        print(line)
+    agree = {m: [] for m in ("sweep", "r2", "gdal", "sweep~gdal")}
+    iou = {m: [] for m in agree}
     for rr, cc in observers(z, 25):
-        a = viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT)
-        b = viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT, method="sweep")
-        agree.append((a == b).mean())
-        iou.append((a & b).sum() / max(1, (a | b).sum()))
-    print(f"sweep vs exact, 25 observers: agreement {np.mean(agree):.4f}, IoU {np.mean(iou):.3f} "
-          f"(min {np.min(iou):.3f})")
+        ex = viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT)
+        got = {m: viewshed(z, rr, cc, observer_height=OBSERVER_HEIGHT, method=m) for m in ("sweep", "r2")}
+        if gv is not None:
+            got["gdal"] = gv(rr, cc)
+        for m, v in got.items():
+            agree[m].append((v == ex).mean())
+            iou[m].append(_iou(v, ex))
+        if gv is not None:
+            agree["sweep~gdal"].append((got["sweep"] == got["gdal"]).mean())
+            iou["sweep~gdal"].append(_iou(got["sweep"], got["gdal"]))
+    print("agreement with exact los, 25 observers (seed 0):")
+    for m, label in (("sweep", "sweep"), ("r2", "r2"), ("gdal", "GDAL"), ("sweep~gdal", "sweep vs GDAL")):
+        if iou[m]:
+            print(f"  {label}: cells {np.mean(agree[m]):.4f}, IoU {np.mean(iou[m]):.3f} (min {np.min(iou[m]):.3f})")
     t_gate, _ = best(lambda: viewshed(z, r, c, model="gate", observer_height=OBSERVER_HEIGHT), 7)
     print(f"viewshed(model='gate') at the centre: {1e3 * t_gate:.2f} ms")
 

@@ -427,3 +427,19 @@ def test_parallel_paths_match_serial_and_do_not_depend_on_threads():
                 np.testing.assert_array_equal(x, y)
     finally:
         numba.set_num_threads(old)
+
+
+def test_scan_heights_matches_numpy():
+    from terrainnav._kernels import scan_heights
+    rng = np.random.default_rng(5)
+    specials = np.array([np.nan, np.inf, -np.inf, -0.0, 5e-324, -1e308, 1e308, -7.25])
+    for trial in range(40):
+        z = rng.normal(0, 10.0 ** rng.integers(-3, 6), (rng.integers(1, 9), rng.integers(1, 9)))
+        k = rng.integers(0, 4)
+        z.flat[rng.integers(0, z.size, k)] = rng.choice(specials if trial % 2 else np.delete(specials, [1, 2]), k)
+        flat = z.ravel()
+        inf = np.flatnonzero(np.isinf(flat))
+        finite = np.abs(flat[np.isfinite(flat)])
+        got = scan_heights(z)
+        assert got[0] == (inf[0] if len(inf) else -1)
+        assert got[1] == (finite.max() if finite.size else 0.0)

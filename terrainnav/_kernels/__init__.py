@@ -148,16 +148,30 @@ def compact_rows(buf, counts, offsets, out):
 
 @njit(cache=True, nogil=True)
 def scan_heights(h):
-    """One pass over ``h``: (index of the first infinite value or -1, max |finite value|)."""
+    """One pass over ``h``: (index of the first infinite value or -1, max |finite value|).
+
+    The pass compares the IEEE bit patterns of ``|v|`` as integers (their order
+    is the order of the values; NaN patterns lie above infinity's and are
+    skipped), so it vectorises; only when an infinity turns up is it located
+    by a second pass.
+    """
     flat = h.ravel()
-    m = 0.0
+    bits = flat.view(np.int64)
+    inf_bits = 0x7FF0000000000000
+    mask = 0x7FFFFFFFFFFFFFFF
+    m = 0
+    for i in range(bits.size):
+        b = bits[i] & mask
+        m = max(m, b if b <= inf_bits else 0)
+    if m < inf_bits:
+        return -1, np.array([m]).view(np.float64)[0]
+    first = -1
+    mf = 0.0
     for i in range(flat.size):
         v = flat[i]
-        if v != v:
-            continue
         if v == np.inf or v == -np.inf:
-            return i, m
-        a = abs(v)
-        if a > m:
-            m = a
-    return -1, m
+            if first < 0:
+                first = i
+        elif v == v and abs(v) > mf:
+            mf = abs(v)
+    return first, mf

@@ -163,40 +163,39 @@ def gate_window(h, r0, c0, thr, rsr2, rsc2, range2, rlo, clo, out):
                             break
 
 
+@njit(cache=True, nogil=True)
+def gate_observer(b, h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
+        node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
+    """Observer ``b`` of :func:`gate_block`: its window's viewshed, then its visible edges into ``buf[b]``."""
+    H, W = h.shape
+    r0 = obs_r[b]
+    c0 = obs_c[b]
+    rlo = max(0, r0 - half_r)
+    rhi = min(H, r0 + half_r + 1)
+    clo = max(0, c0 - half_c)
+    chi = min(W, c0 + half_c + 1)
+    vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
+    gate_window(h, r0, c0, h[r0, c0] + oh + tol, rsr2, rsc2, range2, rlo, clo, vis)
+    counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
+                             fwd_off, fwd_eid, trusted, buf[b])
+
+
 @njit(cache=True, parallel=True)
 def gate_block(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
-               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
+        node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Visible edges of many observers at once (``prange``; one row of ``buf`` each)."""
-    H, W = h.shape
     for b in prange(len(obs_r)):
-        r0 = obs_r[b]
-        c0 = obs_c[b]
-        rlo = max(0, r0 - half_r)
-        rhi = min(H, r0 + half_r + 1)
-        clo = max(0, c0 - half_c)
-        chi = min(W, c0 + half_c + 1)
-        vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
-        gate_window(h, r0, c0, h[r0, c0] + oh + tol, rsr2, rsc2, range2, rlo, clo, vis)
-        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, trusted, buf[b])
+        gate_observer(b, h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
+                      node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf)
 
 
 @njit(cache=True, nogil=True)
 def gate_serial(h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
-               node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
+        node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Like :func:`gate_block` without threads: for single on-demand rows (no thread-pool start-up)."""
-    H, W = h.shape
     for b in range(len(obs_r)):
-        r0 = obs_r[b]
-        c0 = obs_c[b]
-        rlo = max(0, r0 - half_r)
-        rhi = min(H, r0 + half_r + 1)
-        clo = max(0, c0 - half_c)
-        chi = min(W, c0 + half_c + 1)
-        vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
-        gate_window(h, r0, c0, h[r0, c0] + oh + tol, rsr2, rsc2, range2, rlo, clo, vis)
-        counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
-                                 fwd_off, fwd_eid, trusted, buf[b])
+        gate_observer(b, h, obs, obs_r, obs_c, oh, tol, rsr2, rsc2, range2, half_r, half_c,
+                      node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf)
 
 
 @njit(cache=True, parallel=True)

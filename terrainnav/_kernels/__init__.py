@@ -88,6 +88,16 @@ def collect_grid_edges(vis, rlo, clo, fwd_off, fwd_eid, out):
 
 
 @njit(cache=True, nogil=True)
+def observer_window(H, W, r0, c0, half_r, half_c):
+    """``(rlo, clo, vis)``: the corner of observer ``(r0, c0)``'s window of half-size
+    ``(half_r, half_c)``, clipped to the ``H x W`` grid, and a zeroed bool grid of its size."""
+    rlo = max(0, r0 - half_r)
+    clo = max(0, c0 - half_c)
+    vis = np.zeros((min(H, r0 + half_r + 1) - rlo, min(W, c0 + half_c + 1) - clo), dtype=np.bool_)
+    return rlo, clo, vis
+
+
+@njit(cache=True, nogil=True)
 def observer_row(vis, rlo, clo, u0, node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid,
                  trusted, out):
     """One visibility row into ``out`` (sorted, unique, incident edges of ``u0`` added).

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import observer_row
+from . import observer_row, observer_window
 
 @njit(cache=True, nogil=True)
 def _major_crossing(h, r0, c0, sr, sc, amaj, amin, k, rows_major, out):
@@ -353,14 +353,9 @@ def los_sweep(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo
 def los_observer(b, h, obs, obs_r, obs_c, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, half_r, half_c,
         node_of_cell, node_rc, indptr, indices, edge_id, fwd_off, fwd_eid, trusted, counts, buf):
     """Observer ``b`` of :func:`los_block`: its window's viewshed, then its visible edges into ``buf[b]``."""
-    H, W = h.shape
     r0 = obs_r[b]
     c0 = obs_c[b]
-    rlo = max(0, r0 - half_r)
-    rhi = min(H, r0 + half_r + 1)
-    clo = max(0, c0 - half_c)
-    chi = min(W, c0 + half_c + 1)
-    vis = np.zeros((rhi - rlo, chi - clo), dtype=np.bool_)
+    rlo, clo, vis = observer_window(h.shape[0], h.shape[1], r0, c0, half_r, half_c)
     los_window(h, r0, c0, oh, th, tol, kcurv, csr2, csc2, rsr2, rsc2, range2, rlo, clo, vis)
     counts[b] = observer_row(vis, rlo, clo, obs[b], node_of_cell, node_rc, indptr, indices, edge_id,
                              fwd_off, fwd_eid, trusted, buf[b])

@@ -109,14 +109,18 @@ def run_units(fn, units, *, jobs: int = 1, dask: str | None = None, progress: bo
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=min(jobs, len(units)), mp_context=mp.get_context("spawn")) as ex:
-            futs = [ex.submit(fn, u) for u in units]
-            out = []
-            for f in futs:
-                out.append(f.result())
-                bar.update(1)
-            return out
+            return _collect([ex.submit(fn, u) for u in units], bar)
     finally:
         bar.close()
+
+
+def _collect(futures, bar) -> list:
+    """Results of ``futures`` in submission order, advancing ``bar`` as each arrives."""
+    out = []
+    for f in futures:
+        out.append(f.result())
+        bar.update(1)
+    return out
 
 
 def _run_dask(fn, units, dask, bar):
@@ -127,12 +131,7 @@ def _run_dask(fn, units, dask, bar):
     own = not isinstance(dask, Client)
     client = Client(dask) if own else dask
     try:
-        futs = client.map(fn, units, pure=False)
-        out = []
-        for f in futs:
-            out.append(f.result())
-            bar.update(1)
-        return out
+        return _collect(client.map(fn, units, pure=False), bar)
     finally:
         if own:
             client.close()

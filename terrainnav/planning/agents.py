@@ -62,7 +62,7 @@ class ShortestPathAgent(Agent):
 
     def plan(self, knowledge: Knowledge) -> Plan | None:
         s = knowledge.scenario
-        path, cost = shortest_path(s.graph, knowledge.node, s.goal, open_mask=knowledge.open_mask)
+        path, cost = shortest_path(s.graph, knowledge.node, knowledge.target, open_mask=knowledge.open_mask)
         if path is None:
             return None
         return Plan(path, cost, 0.0, -cost)
@@ -172,7 +172,7 @@ class RewardAgent(Agent):
     def plan(self, knowledge: Knowledge) -> Plan | None:
         """``argmax R(P)`` over a fresh tree from the current node on the known graph."""
         s = knowledge.scenario
-        tree = self._tree(s.graph, knowledge.node, s.goal, knowledge.open_mask)
+        tree = self._tree(s.graph, knowledge.node, knowledge.target, knowledge.open_mask)
         if not tree:
             return None
         if self.recompute_utility:

@@ -47,6 +47,9 @@ class Knowledge:
         Steps walked so far.
     walked : list of int
         Nodes walked so far, start first, ``node`` last.
+    goal : int, optional
+        Where the agent is heading now; ``None`` (the default) means the
+        scenario's goal.  Agents plan to :attr:`target`.
     """
 
     scenario: object
@@ -55,6 +58,12 @@ class Knowledge:
     observed: np.ndarray
     step: int = 0
     walked: list = field(default_factory=list)
+    goal: int | None = None
+
+    @property
+    def target(self) -> int:
+        """The node the agent is heading for: :attr:`goal`, else the scenario's goal."""
+        return int(self.scenario.goal if self.goal is None else self.goal)
 
 
 @dataclass

@@ -130,7 +130,7 @@ def test_make_agent(toy):
     assert parse_agents("sp, lambda=1,lambda=3") == ["sp", "lambda=1", "lambda=3"]
     for bad, match in [("walker", "unknown agent"), ("lambda=x", "lambda must be a number"),
                        ("lambda=-2", "lambda must be finite"), ("lambda=1:q", "key=value"),
-                       ("lambda=1:bogus=3", "bogus"), ("sp:n=3", "no options"), ("", "non-empty")]:
+                       ("lambda=1:bogus=3", "bogus"), ("sp:n=3", "one option"), ("", "non-empty")]:
         with pytest.raises(InvalidParameterError, match=match):
             make_agent(bad, toy)
     with pytest.raises(InvalidParameterError, match="listed twice"):

@@ -21,6 +21,7 @@ from numba import njit, prange
 
 from .search import (INF, block_closed, find_slot, max_degree, new_heap, path_length, reset_workspace,
                      search, write_path)
+from .ties import search_ties
 
 
 @njit(cache=True, nogil=True)
@@ -73,7 +74,7 @@ def _path_hash(nodes, a, b):
 @njit(cache=True, nogil=True)
 def _solve_chunk(c, K, hi, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots, start, goal,
                  heur, use_heur, maxdeg, dist, pred, touched, blk, counters, cnodes, cedges, fill, resume, pcost,
-                 rec_off, rec_len, need):
+                 rec_off, rec_len, need, rev, random_ties, tie_seed):
     """Solve records ``resume[c], resume[c] + K, ... < hi`` with chunk ``c``'s workspace.
 
     Record ``j``'s path goes to ``cnodes[c, rec_off[j]:][:rec_len[j]]`` (and
@@ -98,8 +99,12 @@ def _solve_chunk(c, K, hi, indptr, indices, cost, tails, edge_id, parent, obst_p
             a = parent[a]
         reset_workspace(dist, pred, touched, counters)
         pops0 = counters[1]
-        d, hkey, hnode = search(indptr, indices, cost, blk, stamp, start, goal, heur, use_heur,
-                                dist, pred, touched, counters, hkey, hnode, maxdeg)
+        if random_ties:
+            d, hkey, hnode = search_ties(indptr, indices, cost, rev, blk, stamp, start, goal, heur, use_heur,
+                                         dist, pred, touched, counters, hkey, hnode, maxdeg, tie_seed, j)
+        else:
+            d, hkey, hnode = search(indptr, indices, cost, blk, stamp, start, goal, heur, use_heur,
+                                    dist, pred, touched, counters, hkey, hnode, maxdeg)
         pcost[j] = d
         if d == INF:
             rec_len[j] = 0
@@ -121,19 +126,19 @@ def _solve_chunk(c, K, hi, indptr, indices, cost, tails, edge_id, parent, obst_p
 @njit(cache=True, parallel=True)
 def _solve_level_parallel(K, hi, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots, start,
                           goal, heur, use_heur, maxdeg, dist, pred, touched, blk, counters, cnodes, cedges, fill,
-                          resume, pcost, rec_off, rec_len, need):
+                          resume, pcost, rec_off, rec_len, need, rev, random_ties, tie_seed):
     """:func:`_solve_chunk` for every chunk, the chunks in parallel."""
     for c in prange(K):
         if resume[c] < hi:
             _solve_chunk(c, K, hi, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots, start,
                          goal, heur, use_heur, maxdeg, dist[c], pred[c], touched[c], blk[c], counters[c], cnodes,
-                         cedges, fill, resume, pcost, rec_off, rec_len, need)
+                         cedges, fill, resume, pcost, rec_off, rec_len, need, rev, random_ties, tie_seed)
 
 
 @njit(cache=True, nogil=True)
 def _solve_level(lo, hi, K, parallel, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots, start,
                  goal, heur, use_heur, maxdeg, dist, pred, touched, blk, counters, cnodes, cedges, pcost, rec_off,
-                 rec_len):
+                 rec_len, rev, random_ties, tie_seed):
     """Solve records ``lo..hi-1`` in ``K`` chunks; returns the chunk path buffers (grown when they overflowed)."""
     fill = np.zeros(K, dtype=np.int64)
     resume = np.empty(K, dtype=np.int64)
@@ -144,13 +149,14 @@ def _solve_level(lo, hi, K, parallel, indptr, indices, cost, tails, edge_id, par
         if parallel:
             _solve_level_parallel(K, hi, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots,
                                   start, goal, heur, use_heur, maxdeg, dist, pred, touched, blk, counters, cnodes,
-                                  cedges, fill, resume, pcost, rec_off, rec_len, need)
+                                  cedges, fill, resume, pcost, rec_off, rec_len, need, rev, random_ties, tie_seed)
         else:
             for c in range(K):
                 if resume[c] < hi:
                     _solve_chunk(c, K, hi, indptr, indices, cost, tails, edge_id, parent, obst_ptr, obst_slots,
                                  start, goal, heur, use_heur, maxdeg, dist[c], pred[c], touched[c], blk[c], counters[c],
-                                 cnodes, cedges, fill, resume, pcost, rec_off, rec_len, need)
+                                 cnodes, cedges, fill, resume, pcost, rec_off, rec_len, need, rev, random_ties,
+                                 tie_seed)
         if resume.min() >= hi:
             return cnodes, cedges
         cap = cnodes.shape[1]
@@ -167,7 +173,7 @@ def _solve_level(lo, hi, K, parallel, indptr, indices, cost, tails, edge_id, par
 @njit(cache=True, nogil=True)
 def sample_tree_kernel(indptr, indices, cost, edge_id, tails, open_mask, heur, start, goal,
                        n, r, m, touching, keep_duplicates, use_heur, seed, max_nodes, parallel,
-                       dist, pred, touched, blk, counters):
+                       dist, pred, touched, blk, counters, rev, random_ties, tie_seed):
     """Build the short-diverse-path tree (breadth first) in one call.
 
     Record 0 is the shortest ``start -> goal`` path (plain Dijkstra, the very
@@ -178,7 +184,10 @@ def sample_tree_kernel(indptr, indices, cost, edge_id, tails, open_mask, heur, s
     ``seed``), and gets one child per centre whose virtual obstacle (nodes
     within ``m`` hops of the centre) adds to its ancestors' obstacles.
     Children are solved with A* on ``heur`` (exact distances to ``goal`` on
-    the known graph) when ``use_heur``, else with Dijkstra.
+    the known graph) when ``use_heur``, else with Dijkstra.  ``random_ties``:
+    every record's path (the root's too) is drawn uniformly among its equal-cost
+    ones by :func:`.ties.search_ties`, record ``j`` from stream ``j`` of
+    ``tie_seed``; ``rev`` holds the reverse arc costs it needs.
 
     ``dist, pred, touched, blk, counters`` hold one workspace per row
     (:func:`.search.new_workspace` stacked ``K`` times); ``parallel`` solves
@@ -238,8 +247,12 @@ def sample_tree_kernel(indptr, indices, cost, edge_id, tails, open_mask, heur, s
     centre[0] = -1
     hkey, hnode = new_heap(len(indices))
     maxdeg = max_degree(indptr)
-    d, hkey, hnode = search(indptr, indices, cost, blk[0], 1, start, goal, heur, False,
-                            dist[0], pred[0], touched[0], counters[0], hkey, hnode, maxdeg)
+    if random_ties:
+        d, hkey, hnode = search_ties(indptr, indices, cost, rev, blk[0], 1, start, goal, heur, False,
+                                     dist[0], pred[0], touched[0], counters[0], hkey, hnode, maxdeg, tie_seed, 0)
+    else:
+        d, hkey, hnode = search(indptr, indices, cost, blk[0], 1, start, goal, heur, False,
+                                dist[0], pred[0], touched[0], counters[0], hkey, hnode, maxdeg)
     if d == INF:
         status[0] = 1
         pcost[0] = INF
@@ -333,7 +346,7 @@ def sample_tree_kernel(indptr, indices, cost, edge_id, tails, open_mask, heur, s
             cedges = np.empty((K, want), dtype=np.int64)
         cnodes, cedges = _solve_level(lo, hi, K, parallel, indptr, indices, cost, tails, edge_id, parent, obst_ptr,
                                       obst_slots, start, goal, heur, use_heur, maxdeg, dist, pred, touched, blk, counters,
-                                      cnodes, cedges, pcost, rec_off, rec_len)
+                                      cnodes, cedges, pcost, rec_off, rec_len, rev, random_ties, tie_seed)
         # gather the level's paths in record order; mark duplicates of earlier paths
         for child in range(lo, hi):
             p0 = ptr[child]

@@ -18,6 +18,16 @@ only when its reward is larger by more than ``1e-9 * (1 + |best|)``.  The
 root is the shortest path found by the very search the SP agent uses, so at
 ``lam = 0`` the reward agent takes the SP agent's route at every plan and
 the two missions are identical, trial by trial.
+
+Both take ``ties="index"`` (the searches' fixed rule) or ``"random"``
+(each search draws its path uniformly among the equal-cost shortest paths;
+see :mod:`terrainnav.planning.sampling`).  Under ``"random"`` the agent's
+first draw in ``begin`` seeds a tie stream of its own, and every plan draws
+one seed from it: the SP agent's plan uses it for its path, the reward
+agent's tree for its records (the root's draw is the SP agent's), while the
+reward agent's centres and ``P0`` keep coming from the mission's generator.
+So with the same generator the two agents at ``lam = 0`` still walk the same
+missions under either rule.
 """
 
 from __future__ import annotations
@@ -30,7 +40,7 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..units import obstacle_hops, parse_length
 from .base import Agent, Knowledge, Plan
-from .sampling import check_sampling_params, short_diverse_paths, shortest_path
+from .sampling import check_sampling_params, check_ties, draw_seed, short_diverse_paths, shortest_path
 from .utility import PRESETS, UtilityView, check_lambda, edge_utility
 
 #: Relative margin a later candidate needs to beat an earlier one.
@@ -48,10 +58,17 @@ class ShortestPathAgent(Agent):
     >>> a = ShortestPathAgent(); a.begin(s, np.random.default_rng(0))
     >>> a.plan(Knowledge(s, 0, np.ones(3, bool), np.zeros(3, bool))).path.tolist()
     [0, 1, 2]
+
+    ``ties="random"`` draws each plan's path uniformly among the equal-cost
+    shortest paths (module docstring).
     """
 
     name = "sp"
     _none = None
+
+    def __init__(self, ties="index"):
+        self.ties = check_ties(ties)
+        self._tie_rng = None
 
     def interest(self):
         """No edge beyond those that may be blocked (``None`` before :meth:`begin`)."""
@@ -59,13 +76,21 @@ class ShortestPathAgent(Agent):
 
     def begin(self, scenario, rng: np.random.Generator) -> None:
         self._none = np.zeros(scenario.graph.n_edges, dtype=bool)
+        self._tie_rng = tie_stream(rng) if self.ties == "random" else None
 
     def plan(self, knowledge: Knowledge) -> Plan | None:
         s = knowledge.scenario
-        path, cost = shortest_path(s.graph, knowledge.node, knowledge.target, open_mask=knowledge.open_mask)
+        seed = draw_seed(self._tie_rng) if self.ties == "random" else None
+        path, cost = shortest_path(s.graph, knowledge.node, knowledge.target, open_mask=knowledge.open_mask,
+                                   ties=self.ties, seed=seed)
         if path is None:
             return None
         return Plan(path, cost, 0.0, -cost)
+
+
+def tie_stream(rng) -> np.random.Generator:
+    """The tie-break stream of an agent under ``ties="random"``: seeded by one draw from ``rng``."""
+    return np.random.default_rng(draw_seed(rng))
 
 
 class RewardAgent(Agent):
@@ -95,6 +120,8 @@ class RewardAgent(Agent):
         A* for the tree's children (False: plain Dijkstra; same paths' costs).
     max_paths : int, default 100_000
         Tree-size limit (see ``short_diverse_paths``).
+    ties : {"index", "random"}, default "index"
+        How the tree's searches pick among equal-cost shortest paths.
     name : str, optional
         Name in trials CSV (default ``"lambda=<lam>"``).
 
@@ -105,8 +132,10 @@ class RewardAgent(Agent):
     """
 
     def __init__(self, lam, n=4, r=4, m=None, *, preset=None, obstacle=None, keep_duplicates=None,
-                 normalization=None, recompute_utility=False, heuristic=True, max_paths=100_000, name=None):
+                 normalization=None, recompute_utility=False, heuristic=True, max_paths=100_000, ties="index",
+                 name=None):
         self.lam = check_lambda(lam)
+        self.ties = check_ties(ties)
         if preset is not None and preset not in PRESETS:
             raise InvalidParameterError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
         opts = dict(PRESETS[preset or "paper"])
@@ -138,27 +167,31 @@ class RewardAgent(Agent):
         self.timings = {"trees": 0, "trees_ms": 0.0, "rewards_ms": 0.0}
         self._view = None
         self._rng = None
+        self._tie_rng = None
 
     def __repr__(self):
         return (f"RewardAgent(lam={self.lam:g}, n={self.n}, r={self.r}, m={self.m}, obstacle={self.obstacle!r}, "
-                f"keep_duplicates={self.keep_duplicates}, normalization={self.normalization!r})")
+                f"keep_duplicates={self.keep_duplicates}, normalization={self.normalization!r}, "
+                f"ties={self.ties!r})")
 
-    def _tree(self, graph, start, goal, open_mask):
+    def _tree(self, graph, start, goal, open_mask, tie_seed=None):
         t0 = time.perf_counter()
         try:
-            return self._sample(graph, start, goal, open_mask)
+            return self._sample(graph, start, goal, open_mask, tie_seed)
         finally:
             self.timings["trees_ms"] += (time.perf_counter() - t0) * 1e3
             self.timings["trees"] += 1
 
-    def _sample(self, graph, start, goal, open_mask):
+    def _sample(self, graph, start, goal, open_mask, tie_seed=None):
         return short_diverse_paths(graph, start, goal, n=self.n, r=self.r, m=self.hops, rng=self._rng,
                                    obstacle=self.obstacle, keep_duplicates=self.keep_duplicates,
-                                   open_mask=open_mask, max_paths=self.max_paths, heuristic=self.heuristic)
+                                   open_mask=open_mask, max_paths=self.max_paths, heuristic=self.heuristic,
+                                   ties=self.ties, tie_seed=tie_seed)
 
     def begin(self, scenario, rng: np.random.Generator) -> None:
         """Sample ``P0`` from the start on the full map and set ``U`` (Algorithm 1, lines 1-3)."""
         self._rng = rng
+        self._tie_rng = tie_stream(rng) if self.ties == "random" else None
         self.hops = obstacle_hops(self.m, scenario.graph, scenario.terrain)
         self.timings = {"trees": 0, "trees_ms": 0.0, "rewards_ms": 0.0}
         tree0 = self._tree(scenario.graph, scenario.start, scenario.goal, None)
@@ -172,7 +205,8 @@ class RewardAgent(Agent):
     def plan(self, knowledge: Knowledge) -> Plan | None:
         """``argmax R(P)`` over a fresh tree from the current node on the known graph."""
         s = knowledge.scenario
-        tree = self._tree(s.graph, knowledge.node, knowledge.target, knowledge.open_mask)
+        tie_seed = draw_seed(self._tie_rng) if self.ties == "random" else None
+        tree = self._tree(s.graph, knowledge.node, knowledge.target, knowledge.open_mask, tie_seed)
         if not tree:
             return None
         if self.recompute_utility:
@@ -219,7 +253,7 @@ def _parse_value(text):
 def make_agent(spec: str, scenario=None) -> Agent:
     """An agent from its command-line name.
 
-    ``"sp"``; ``"lambda=L"`` (a :class:`RewardAgent`, options after colons:
+    ``"sp"`` (``"sp:ties=random"``: random tie-breaks); ``"lambda=L"`` (a :class:`RewardAgent`, options after colons:
     ``"lambda=3:preset=code:n=8"``); ``"rpp"`` (RPP given the scenario's
     prior, options after colons: ``"rpp:score=product"``).  The agent's
     ``name`` is ``spec`` exactly.
@@ -239,9 +273,9 @@ def make_agent(spec: str, scenario=None) -> Agent:
         opts[k.strip().replace("-", "_")] = _parse_value(v.strip())
     key = head.strip().lower()
     if key in ("sp", "shortest", "shortest-path"):
-        if opts:
-            raise InvalidParameterError(f"agent {spec!r}: sp takes no options")
-        agent = ShortestPathAgent()
+        if set(opts) - {"ties"}:
+            raise InvalidParameterError(f"agent {spec!r}: sp takes one option, ties=index|random")
+        agent = ShortestPathAgent(**opts)
     elif key.startswith(("lambda=", "lam=")):
         lam = key.split("=", 1)[1]
         try:

@@ -22,6 +22,14 @@ Tree sampling (:func:`short_diverse_paths`), breadth first:
   children; with ``keep_duplicates=False`` (authors' code) a child whose path
   equals an earlier record's is marked a duplicate and not expanded.
 
+Ties (``ties=``): with ``"index"`` every search keeps the first
+predecessor that reached a node at its least cost (the order of the CSR
+rows and the heap), so among equal-cost shortest paths the one taken is a
+fixed function of the node numbering; ``"random"`` draws the path of every
+search (the root's and each child's) uniformly at random among its
+equal-cost shortest paths, by counting paths on the shortest-path DAG
+(:mod:`terrainnav._kernels.ties`, costs equal within a relative ``1e-9``).
+
 Children are solved with A*, whose heuristic is the exact distance to the
 goal on the known graph (one reverse Dijkstra per tree): removing edges only
 lengthens distances, so it is admissible and consistent for every child.
@@ -37,16 +45,18 @@ from __future__ import annotations
 
 import time
 import weakref
-from dataclasses import dataclass
-
 import numpy as np
 
 from .._kernels import search as _search
+from .._kernels import ties as _ties
 from .._kernels import tree as _tree
 from .._validation import check_generator, check_node, check_positive_int
 from ..errors import BudgetExceeded, InvalidParameterError
+from .pathtree import PathTree, TreeRecord  # noqa: F401  (the tree containers live there)
 
 OBSTACLE_MODES = ("between", "touching")
+#: Tie rules among equal-cost shortest paths (module docstring).
+TIE_RULES = ("index", "random")
 
 _CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
@@ -152,10 +162,26 @@ def _check_mask(graph, open_mask, name="open_mask"):
     return np.ascontiguousarray(m)
 
 
-def shortest_path(graph, source, target, *, open_mask=None):
+def check_ties(ties) -> str:
+    """``ties`` if it is a tie rule (:data:`TIE_RULES`), else InvalidParameterError."""
+    if ties not in TIE_RULES:
+        raise InvalidParameterError(f"ties must be one of {', '.join(TIE_RULES)}, got {ties!r}")
+    return ties
+
+
+def draw_seed(rng) -> np.uint64:
+    """One 63-bit seed drawn from ``rng`` (a tree's centres, a random tie-break)."""
+    return np.uint64(rng.integers(0, 2 ** 63, dtype=np.int64))
+
+
+def shortest_path(graph, source, target, *, open_mask=None, ties="index", seed=None):
     """Least-cost path ``source -> target`` using only edges with ``open_mask`` True.
 
-    Binary-heap Dijkstra with early exit at ``target``.
+    Binary-heap Dijkstra with early exit at ``target`` (``ties="index"``).
+    ``ties="random"``: the path is drawn uniformly among the equal-cost
+    shortest paths (module docstring), from stream 0 of ``seed`` (an integer
+    in ``[0, 2**64)``, required), the draw the root of a tree with
+    ``tie_seed=seed`` makes.
 
     Parameters
     ----------
@@ -185,14 +211,27 @@ def shortest_path(graph, source, target, *, open_mask=None):
     source = check_node(source, graph.n_nodes, "source")
     target = check_node(target, graph.n_nodes, "target")
     mask = _check_mask(graph, open_mask)
+    check_ties(ties)
+    if ties == "random":
+        seed = _check_seed(seed)
     if source == target:
         return np.array([source], dtype=np.int64), 0.0
     with _Workspace(graph) as ws:
-        d, path = _search.shortest_path_kernel(graph.indptr, graph.indices, graph.cost, graph.edge_id,
-                                               graph.tails, mask, source, target, *ws)
+        if ties == "random":
+            d, path = _ties.shortest_path_ties_kernel(graph.indptr, graph.indices, graph.cost, reverse_costs(graph),
+                                                      graph.edge_id, graph.tails, mask, source, target, seed, *ws)
+        else:
+            d, path = _search.shortest_path_kernel(graph.indptr, graph.indices, graph.cost, graph.edge_id,
+                                                   graph.tails, mask, source, target, *ws)
     if not np.isfinite(d):
         return None, float("inf")
     return path, float(d)
+
+
+def _check_seed(seed) -> np.uint64:
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2 ** 64:
+        raise InvalidParameterError(f"a random tie-break needs an integer seed in [0, 2**64), got {seed!r}")
+    return np.uint64(int(seed))
 
 
 def shortest_distances(graph, source, *, open_mask=None, reverse=False) -> np.ndarray:
@@ -210,125 +249,6 @@ def shortest_distances(graph, source, *, open_mask=None, reverse=False) -> np.nd
     cost = _graph_state(graph)["rev"] if reverse else graph.cost
     with _Workspace(graph) as ws:
         return _search.distances_kernel(graph.indptr, graph.indices, cost, graph.edge_id, mask, source, *ws)
-
-
-@dataclass(frozen=True)
-class TreeRecord:
-    """One node of a sampled path tree.
-
-    ``path`` is None when the obstacles cut the goal off.  ``centre`` is the
-    centre of this record's own virtual obstacle (None at the root) and
-    ``removed`` the undirected edges that obstacle switches off (the record's
-    graph also lacks every ancestor's ``removed``).  ``duplicate`` is True when
-    the path equals an earlier record's.
-    """
-
-    index: int
-    depth: int
-    parent: int
-    path: np.ndarray | None
-    cost: float
-    centre: int | None
-    removed: np.ndarray
-    duplicate: bool
-
-
-@dataclass(frozen=True, eq=False)
-class PathTree:
-    """The short-diverse-path tree, as flat arrays (records in breadth-first order).
-
-    Attributes
-    ----------
-    depth, parent, centre, status : ndarray of int64, shape (T,)
-        Per record: depth, parent record (-1 at the root), own obstacle centre
-        (-1 at the root), status (0 path, 1 no path, 2 duplicate path).
-    cost : ndarray of float64, shape (T,)
-        Path cost (``inf`` without a path).
-    ptr, nodes : ndarray of int64
-        Record ``i``'s path is ``nodes[ptr[i]:ptr[i + 1]]``.
-    path_edges : ndarray of int64, like ``nodes``
-        The undirected edge entering each path node (-1 at a path's first node).
-    obst_ptr, obst_edges : ndarray of int64
-        Record ``i``'s own removed edges are ``obst_edges[obst_ptr[i]:obst_ptr[i + 1]]``.
-    start, goal, n, r, m, obstacle, keep_duplicates :
-        How the tree was sampled.
-    n_edges : int
-        Undirected edges of the graph it was sampled on.
-    pops : int
-        Heap pops of all its searches, the distance field's included (a
-        machine-independent work measure).
-    field_ms, search_ms : float
-        Wall milliseconds spent on the distance field (the A* heuristic: one
-        reverse Dijkstra from the goal; about 0 when the graph's last field,
-        same goal and known graph, was reused) and on the tree's own searches.
-    """
-
-    depth: np.ndarray
-    parent: np.ndarray
-    centre: np.ndarray
-    status: np.ndarray
-    cost: np.ndarray
-    ptr: np.ndarray
-    nodes: np.ndarray
-    path_edges: np.ndarray
-    obst_ptr: np.ndarray
-    obst_edges: np.ndarray
-    start: int
-    goal: int
-    n: int
-    r: int
-    m: int
-    obstacle: str
-    keep_duplicates: bool
-    n_edges: int
-    pops: int = 0
-    field_ms: float = 0.0
-    search_ms: float = 0.0
-
-    def __len__(self):
-        return len(self.depth)
-
-    def __bool__(self):
-        """True when the root has a path (the goal is reachable)."""
-        return bool(len(self.status) and self.status[0] != 1)
-
-    def path(self, i) -> np.ndarray | None:
-        """Record ``i``'s path (None when it has none)."""
-        if self.status[i] == 1:
-            return None
-        return self.nodes[self.ptr[i]:self.ptr[i + 1]]
-
-    def counted(self) -> np.ndarray:
-        """Bool (T,): records whose path counts for utility and as a candidate.
-
-        Records with a path; duplicates only when ``keep_duplicates``.
-        """
-        s = self.status
-        return (s == 0) | ((s == 2) & self.keep_duplicates)
-
-    def removed_edges(self, i) -> np.ndarray:
-        """Every undirected edge switched off in record ``i``'s graph (its own and its ancestors')."""
-        parts = []
-        while i > 0:
-            parts.append(self.obst_edges[self.obst_ptr[i]:self.obst_ptr[i + 1]])
-            i = int(self.parent[i])
-        return np.unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)
-
-    @property
-    def records(self) -> list:
-        """The records as :class:`TreeRecord` objects (built on demand)."""
-        out = []
-        for i in range(len(self)):
-            p = self.path(i)
-            out.append(TreeRecord(i, int(self.depth[i]), int(self.parent[i]), p, float(self.cost[i]),
-                                  None if self.centre[i] < 0 else int(self.centre[i]),
-                                  self.obst_edges[self.obst_ptr[i]:self.obst_ptr[i + 1]],
-                                  bool(self.status[i] == 2)))
-        return out
-
-    def __repr__(self):
-        return (f"PathTree({len(self)} records, {int((self.status != 1).sum())} with a path, "
-                f"n={self.n}, r={self.r}, m={self.m}, {self.obstacle})")
 
 
 def tree_size(n: int, r: int) -> int:
@@ -357,7 +277,7 @@ def check_sampling_params(n, r, m, obstacle="between", max_paths=100_000):
 
 def short_diverse_paths(graph, start, goal, *, n=4, r=4, m=1, rng, obstacle="between",
                         keep_duplicates=True, open_mask=None, max_paths=100_000, heuristic=True,
-                        parallel=None) -> PathTree:
+                        parallel=None, ties="index", tie_seed=None) -> PathTree:
     """Sample a tree of short, diverse ``start -> goal`` paths (paper §IV-A).
 
     See the module docstring for the exact procedure.
@@ -390,6 +310,12 @@ def short_diverse_paths(graph, start, goal, *, n=4, r=4, m=1, rng, obstacle="bet
         Solve the records of each tree level in parallel (numba threads).
         Default: on graphs of at least ``PARALLEL_MIN_NODES`` nodes.  The
         tree is the same either way.
+    ties : {"index", "random"}, default "index"
+        How a search picks among equal-cost shortest paths (module
+        docstring).  ``"random"`` draws record ``j``'s path from stream ``j``
+        of ``tie_seed`` (default: a second draw from ``rng``, after the
+        centres' seed), so the root is ``shortest_path(..., ties="random",
+        seed=tie_seed)``.
 
     Returns
     -------
@@ -419,7 +345,12 @@ def short_diverse_paths(graph, start, goal, *, n=4, r=4, m=1, rng, obstacle="bet
     n, r, m, size = check_sampling_params(n, r, m, obstacle, max_paths)
     check_generator(rng)
     mask = _check_mask(graph, open_mask)
-    seed = np.uint64(rng.integers(0, 2 ** 63, dtype=np.int64))
+    random_ties = check_ties(ties) == "random"
+    seed = draw_seed(rng)
+    if random_ties:
+        tie_seed = draw_seed(rng) if tie_seed is None else _check_seed(tie_seed)
+    else:
+        tie_seed = np.uint64(0)
     t0 = time.perf_counter()
     heur, field_pops = _distance_field(graph, goal, mask) if heuristic else (np.zeros(0), 0)
     t1 = time.perf_counter()
@@ -427,7 +358,8 @@ def short_diverse_paths(graph, start, goal, *, n=4, r=4, m=1, rng, obstacle="bet
     with _Workspace(graph, chunks) as ws:
         out = _tree.sample_tree_kernel(graph.indptr, graph.indices, graph.cost, graph.edge_id, graph.tails, mask,
                                        heur, start, goal, n, r, m, obstacle == "touching", bool(keep_duplicates),
-                                       bool(heuristic), seed, size, chunks > 1, *ws)
+                                       bool(heuristic), seed, size, chunks > 1, *ws, reverse_costs(graph),
+                                       random_ties, tie_seed)
     t2 = time.perf_counter()
     depth, parent, centre, status, cost, ptr, nodes, pedges, optr, oedges, pops = out
     return PathTree(depth, parent, centre, status, cost, ptr, nodes, pedges, optr, oedges,

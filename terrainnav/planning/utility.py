@@ -25,7 +25,7 @@ import numpy as np
 from .._kernels import reward as _reward
 from .._validation import check_finite_nonneg
 from ..errors import InvalidParameterError, NodeNotFound
-from .sampling import PathTree
+from .pathtree import PathTree
 
 NORMALIZATIONS = ("paper", "code")
 

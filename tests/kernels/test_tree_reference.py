@@ -206,7 +206,8 @@ def kernel_tree(g, start, goal, n, r, m, touching, keep, use_heur, seed, mask, p
     ws = tuple(np.stack(a) for a in zip(*parts))
     return _tree.sample_tree_kernel(g.indptr, g.indices, g.cost, g.edge_id, g.tails, mask, heur, start, goal,
                                     n, r, m, touching, keep, use_heur, np.uint64(seed), tree_size(n, r),
-                                    parallel, *ws)
+                                    parallel, *ws, _search.reverse_costs(g.indptr, g.indices, g.cost), False,
+                                    np.uint64(0))
 
 
 @settings(max_examples=40, deadline=None)

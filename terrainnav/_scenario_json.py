@@ -19,7 +19,7 @@ from ._io import read_json
 from ._validation import short_repr
 from .errors import BudgetExceeded, InvalidParameterError, InvalidScenarioError, TerrainNavError
 from .graph import Graph
-from .scenario import FORMAT, READ_VERSIONS, Obstacle, Scenario
+from .scenario import FORMAT, MAX_WAYPOINTS, READ_VERSIONS, Obstacle, Scenario, check_stops
 from .visibility import Visibility
 
 
@@ -93,16 +93,26 @@ def check_endpoints(d, n, fail) -> tuple:
 
 
 def check_waypoints(d, n, fail) -> tuple:
-    """``waypoints`` (absent or null: none): a list of node ids in ``0..n-1``."""
+    """``waypoints`` (absent or null: none): a list of at most ``MAX_WAYPOINTS`` node ids in ``0..n-1``."""
     w = d.get("waypoints")
     if w is None:
         return ()
     if not isinstance(w, list) or not all(F.is_int(v) for v in w):
         fail("'waypoints' must be a list of node ids")
+    if len(w) > MAX_WAYPOINTS:
+        fail(f"'waypoints' holds {len(w)} nodes; a scenario takes at most {MAX_WAYPOINTS}")
     for i, v in enumerate(w):
         if not 0 <= v < n:
             fail(f"waypoints[{i}] = {short_repr(v)} is not a node id in 0..{n - 1}")
     return tuple(int(v) for v in w)
+
+
+def check_scenario_stops(start, waypoints, goal, graph, terrain, fail) -> None:
+    """No stop equal to its neighbour, none on a nodata cell (:func:`~terrainnav.scenario.check_stops`)."""
+    try:
+        check_stops((start, *waypoints, goal), graph, terrain)
+    except InvalidScenarioError as err:
+        fail(str(err))
 
 
 def check_name(d, fail) -> str:
@@ -215,6 +225,7 @@ def _from_dict(d, src: str, folder: Path) -> Scenario:
         name = check_name(d, fail)
         meta = check_object(d, "meta", fail)
         terrain = _terrain_from_nodes(d, graph, fail)
+        check_scenario_stops(start, waypoints, goal, graph, terrain, fail)
     except BudgetExceeded as err:
         raise BudgetExceeded(f"{src}: {err}") from None
     except InvalidParameterError as err:

@@ -92,7 +92,9 @@ def scenario_visibility(m, need=False):
 
 def from_map_dict(d, src: str, folder, fail) -> Scenario:
     """The scenario of a version 2 document ``d`` (its header already checked)."""
-    from ._scenario_json import check_endpoints, check_name, check_object, check_obstacles, check_waypoints
+    from ._scenario_json import (check_endpoints, check_name, check_object, check_obstacles,
+                                 check_scenario_stops, check_waypoints)
+    from .scenario import MAX_WAYPOINTS
 
     for key in ("map", "start", "goal", "obstacles"):
         if key not in d:
@@ -110,6 +112,8 @@ def from_map_dict(d, src: str, folder, fail) -> Scenario:
     w = d.get("waypoints")
     if w is not None and (not isinstance(w, list) or not all(F.is_int(v) for v in w)):
         fail("'waypoints' must be a list of node ids")
+    if w is not None and len(w) > MAX_WAYPOINTS:
+        fail(f"'waypoints' holds {len(w)} nodes; a scenario takes at most {MAX_WAYPOINTS}")
     name = check_name(d, fail)
     meta = check_object(d, "meta", fail)
     p = map_file(path, folder)
@@ -117,6 +121,7 @@ def from_map_dict(d, src: str, folder, fail) -> Scenario:
     g = m.graph
     start, goal = check_endpoints(d, g.n_nodes, fail)
     waypoints = check_waypoints(d, g.n_nodes, fail)
+    check_scenario_stops(start, waypoints, goal, g, m.terrain, fail)
     obstacles = check_obstacles(d["obstacles"], g.n_edges, fail)
     return Scenario(g, scenario_visibility(m), start, goal, obstacles, m.terrain, name, meta, waypoints,
                     MapRef(str(p), sha))

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_open
+from ._validation import short_repr
 from .errors import InvalidScenarioError
 from .graph import Graph
 from .visibility import Visibility
@@ -36,6 +37,8 @@ FORMAT = "terrainnav-scenario"
 VERSION = 2
 #: Scenario versions this terrainnav reads.
 READ_VERSIONS = (1, 2)
+#: Most waypoints a scenario takes.
+MAX_WAYPOINTS = 1000
 _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
@@ -119,12 +122,52 @@ class Obstacle:
         object.__setattr__(self, "p", p)
 
 
+def _is_node_id(v) -> bool:
+    return isinstance(v, (numbers.Integral, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
+def check_waypoint_ids(waypoints, n_nodes: int) -> tuple:
+    """``waypoints`` as a tuple of ints, each a node id in ``0..n_nodes-1``, at most
+    :data:`MAX_WAYPOINTS` of them; InvalidScenarioError otherwise."""
+    if isinstance(waypoints, (str, bytes, dict)) or not hasattr(waypoints, "__iter__"):
+        raise InvalidScenarioError(f"waypoints must be a sequence of node ids, got {type(waypoints).__name__}")
+    if hasattr(waypoints, "__len__") and len(waypoints) > MAX_WAYPOINTS:
+        raise InvalidScenarioError(f"{len(waypoints)} waypoints; a scenario takes at most {MAX_WAYPOINTS}")
+    out = []
+    for i, v in enumerate(waypoints):
+        if i >= MAX_WAYPOINTS:
+            raise InvalidScenarioError(f"more than {MAX_WAYPOINTS} waypoints; a scenario takes at most {MAX_WAYPOINTS}")
+        if not _is_node_id(v) or not 0 <= int(v) < n_nodes:
+            raise InvalidScenarioError(f"waypoints[{i}] = {short_repr(v)} is not a node id in 0..{n_nodes - 1}")
+        out.append(int(v))
+    return tuple(out)
+
+
+def check_stops(stops, graph, terrain=None) -> None:
+    """Refuse stops ``(start, *waypoints, goal)`` in which a waypoint equals its neighbour
+    (a leg of no length), or, with a grid ``terrain``, a stop on an invalid (nodata) cell."""
+    names = ["start", *(f"waypoints[{i}]" for i in range(len(stops) - 2)), "goal"]
+    for i in range(1, len(stops)):
+        if stops[i] == stops[i - 1] and len(stops) > 2:
+            raise InvalidScenarioError(f"{names[i]} = {stops[i]} equals its neighbour {names[i - 1]} in the order "
+                                       f"start, waypoints, goal (a leg of no length)")
+    rc = graph.node_rc
+    valid = getattr(terrain, "valid", None)
+    if rc is not None and valid is not None and tuple(np.shape(valid)) == tuple(graph.grid_shape or ()):
+        for name, v in zip(names, stops):
+            r, c = (int(x) for x in rc[v])
+            if not valid[r, c]:
+                raise InvalidScenarioError(f"{name} = node {v} lies on an invalid (nodata) cell "
+                                           f"(row {r}, col {c})")
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """A planning problem: graph, visibility, start, goal, obstacles.
 
     ``terrain`` (optional) carries heights and georeferencing for grid maps.
-    ``waypoints`` are node ids (none by default).  ``map_ref`` (a
+    ``waypoints`` are node ids visited in this order between start and goal
+    (none by default); no stop of :attr:`stops` may equal its neighbour.  ``map_ref`` (a
     :class:`MapRef`) names the map file the graph, visibility and terrain
     come from; :meth:`save` then writes a version 2 file that references it.
     """
@@ -149,16 +192,12 @@ class Scenario:
             if not 0 <= int(v) < g.n_nodes:
                 raise InvalidScenarioError(f"{label} {int(v)} is not a node (nodes are 0..{g.n_nodes - 1})")
             object.__setattr__(self, label, int(v))
-        wps = tuple(self.waypoints)
-        for i, v in enumerate(wps):
-            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (numbers.Integral, np.integer)) \
-                    or not 0 <= int(v) < g.n_nodes:
-                raise InvalidScenarioError(f"waypoints[{i}] = {v!r} is not a node id in 0..{g.n_nodes - 1}")
-        object.__setattr__(self, "waypoints", tuple(int(v) for v in wps))
+        object.__setattr__(self, "waypoints", check_waypoint_ids(self.waypoints, g.n_nodes))
         if self.map_ref is not None and not isinstance(self.map_ref, MapRef):
             raise InvalidScenarioError(f"map_ref must be a MapRef or None, got {type(self.map_ref).__name__}")
         if self.start == self.goal:
             raise InvalidScenarioError(f"start and goal are the same node ({self.start})")
+        check_stops(self.stops, g, self.terrain)
         if (self.visibility.n_nodes, self.visibility.n_edges) != (g.n_nodes, g.n_edges):
             raise InvalidScenarioError("visibility does not match the graph's nodes and edges")
         obs = tuple(self.obstacles)
@@ -168,6 +207,21 @@ class Scenario:
             if len(o.edges) and (o.edges[0] < 0 or o.edges[-1] >= g.n_edges):
                 raise InvalidScenarioError(f"obstacles[{i}] names an edge outside 0..{g.n_edges - 1}")
         object.__setattr__(self, "obstacles", obs)
+
+    # -- stops ---------------------------------------------------------------
+    @property
+    def stops(self) -> tuple:
+        """``(start, *waypoints, goal)``: the nodes a mission visits, in order."""
+        return (self.start, *self.waypoints, self.goal)
+
+    @property
+    def n_legs(self) -> int:
+        """Legs of a mission: ``len(waypoints) + 1``."""
+        return len(self.waypoints) + 1
+
+    def with_waypoints(self, waypoints) -> "Scenario":
+        """A copy with ``waypoints`` (node ids, visited in that order) instead of its own."""
+        return replace(self, waypoints=tuple(waypoints), meta=dict(self.meta))
 
     # -- realisations -------------------------------------------------------
     @property

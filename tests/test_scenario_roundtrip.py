@@ -4,7 +4,9 @@ Version 1 (graph and visibility inlined), two kinds of random scenario: grid
 scenarios (a small terrain with nodata, its grid graph, georeferencing or not)
 and plain graphs (random symmetric arcs with a cost per direction, no terrain).
 Each gets random visibility lists (the incident edges included, as the format
-adds them on load), random obstacles, waypoints and JSON metadata.  What the
+adds them on load), random obstacles, waypoints (none equal to its neighbour
+among start, waypoints, goal; any other list is refused, by the constructor
+and the loader alike) and JSON metadata.  What the
 format stores must come back equal: the graph arrays bit for bit, ``vis(v)``
 for every node, obstacles with their edges, probabilities and metadata, start,
 goal, waypoints, name, metadata, and for grid scenarios the heights,
@@ -24,9 +26,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from terrainnav.errors import InvalidScenarioError
 from terrainnav.graph import Graph, grid_graph
 from terrainnav.map import Map, load_map, save_map
 from terrainnav.scenario import MapRef, Obstacle, Scenario
@@ -90,8 +94,24 @@ def placed(draw, g):
                  draw(st.sampled_from([0.0, 1.0]) | st.floats(0.0, 1.0)), draw(json_dicts))
         for _ in range(draw(st.integers(0, 3))))
     return dict(start=start, goal=goal, obstacles=obstacles,
-                waypoints=tuple(draw(st.lists(st.integers(0, g.n_nodes - 1), max_size=3))),
+                waypoints=tour_of(start, goal, draw(st.lists(st.integers(0, g.n_nodes - 1), max_size=6))),
                 name=draw(st.text(max_size=10)), meta=draw(json_dicts))
+
+
+def tour_of(start, goal, nodes) -> tuple:
+    """``nodes`` as waypoints, dropping any that would equal its neighbour in start, waypoints, goal."""
+    out = []
+    for v in nodes:
+        if v != (out[-1] if out else start):
+            out.append(v)
+    if out and out[-1] == goal:
+        out.pop()
+    return tuple(out)
+
+
+def neighbour_clash(start, waypoints, goal) -> bool:
+    stops = (start, *waypoints, goal)
+    return any(a == b for a, b in zip(stops[:-1], stops[1:]))
 
 
 def assert_same_scenario(a, b):
@@ -140,6 +160,27 @@ def test_save_then_load_gives_the_scenario_back(s):
 @given(scenarios())
 def test_dict_round_trip(s):
     assert_same_scenario(s, Scenario.from_dict(s.to_dict()))
+
+
+@SETTINGS
+@given(scenarios(), st.data())
+def test_waypoints_are_taken_exactly_when_no_stop_equals_its_neighbour(s, data):
+    """Any list of node ids: the constructor, ``with_waypoints`` and the loader agree, and
+    refuse exactly the lists with a waypoint equal to its neighbour (start and goal included)."""
+    n = s.graph.n_nodes
+    wps = tuple(data.draw(st.lists(st.integers(0, n - 1) | st.sampled_from([s.start, s.goal]), max_size=6)))
+    clash = neighbour_clash(s.start, wps, s.goal)
+    d = {**s.to_dict(), "waypoints": list(wps)}
+    if clash:
+        with pytest.raises(InvalidScenarioError, match="equals its neighbour"):
+            s.with_waypoints(wps)
+        with pytest.raises(InvalidScenarioError, match=r"^doc: .*equals its neighbour"):
+            Scenario.from_dict(d, "doc")
+        return
+    w = s.with_waypoints(wps)
+    assert w.waypoints == wps and w.stops == (s.start, *wps, s.goal) and w.n_legs == len(wps) + 1
+    assert s.waypoints == tour_of(s.start, s.goal, s.waypoints)      # the original is untouched
+    assert_same_scenario(w, Scenario.from_dict(d))
 
 
 @st.composite

@@ -115,10 +115,41 @@ def _sha_variants(sha):
 
 
 @st.composite
+def hostile_waypoints(draw, doc):
+    """A ``waypoints`` value for the scenario document ``doc``: valid tours, and lists that are
+    huge, negative, non-integer, nested, or hold a waypoint equal to its neighbour."""
+    start, goal = doc.get("start", 0), doc.get("goal", 1)
+    small = st.integers(0, 12)
+    kind = draw(st.sampled_from(["valid", "huge", "long", "negative", "non-int", "nested", "start", "goal",
+                                 "repeat", "not a list"]))
+    if kind == "valid":
+        return draw(st.lists(small, max_size=5))        # refused when it repeats a neighbour or leaves the graph
+    if kind == "huge":
+        return [draw(st.sampled_from([2**31, 2**63, 2**64, 10**400]))]
+    if kind == "long":
+        return draw(st.sampled_from([[1, 2] * 500, [1, 2] * 500 + [1], list(range(3)) * 4000]))
+    if kind == "negative":
+        return [draw(st.integers(-2**63, -1))]
+    if kind == "non-int":
+        return [draw(st.sampled_from([1.5, 1.0, "1", None, True, float("nan"), {}]))]
+    if kind == "nested":
+        return [[draw(small)]]
+    if kind == "start":
+        return [start, *draw(st.lists(small, max_size=2))]
+    if kind == "goal":
+        return [*draw(st.lists(small, max_size=2)), goal]
+    if kind == "repeat":
+        v = draw(small)
+        return [v, v]
+    return draw(st.sampled_from(["1,2", 3, {"0": 1}]))
+
+
+@st.composite
 def scenario_inputs(draw):
     """``(seed name, JSON bytes, bytes of the map beside it or None)``.  A version 2 seed's
     map is the seed map, a mutated one (its sha256 recorded in the scenario, or not), or
-    none; its ``map`` fields are sometimes replaced by hostile paths and digests."""
+    none; its ``map`` fields are sometimes replaced by hostile paths and digests.  Any
+    seed's ``waypoints`` are sometimes replaced by :func:`hostile_waypoints`."""
     import hashlib
 
     seeds = corpus.scenario_seeds()
@@ -139,6 +170,8 @@ def scenario_inputs(draw):
             field = draw(st.sampled_from(["path", "sha256"]))
             pool = MAP_PATHS if field == "path" else _sha_variants(doc["map"]["sha256"])
             doc["map"][field] = draw(st.sampled_from(pool))
+    if draw(st.integers(0, 2)) == 0:
+        doc = {**copy.deepcopy(doc), "waypoints": draw(hostile_waypoints(doc))}
     doc, edit = draw(S.mutated_json(doc))
     cut = draw(st.integers(0, 1000))
     return name, S.dump_json(doc, edit, lambda n: min(cut, n)), mapdata
@@ -161,9 +194,25 @@ def check_scenario(name, data, mapdata=None):
                 back = Scenario.from_dict(json.loads(json.dumps(s.to_dict())), "round trip")
                 assert back.graph.n_edges == s.graph.n_edges
                 assert back.waypoints == s.waypoints and back.map_ref == s.map_ref
+                stops = s.stops
+                assert all(a != b for a, b in zip(stops[:-1], stops[1:]))
                 s.uncertain_mask()
+                fly_tour(s)
             check_library_call("scenario", use, (), [], files, {"name": name, "stage": "use"}, count=False)
             _crash_check("scenario", "scenario", p, files, {"name": name})
+
+
+def fly_tour(s):
+    """The SP agent over an accepted scenario's waypoints, nothing blocked: a status, never a crash."""
+    import numpy as np
+
+    from terrainnav.mission import run_mission
+    from terrainnav.planning.agents import ShortestPathAgent
+
+    m = run_mission(s, (), ShortestPathAgent(), np.random.default_rng(0), max_steps=400)
+    steps = m.waypoint_steps
+    assert [int(m.path[i]) for i in steps] == list(s.waypoints[:len(steps)])
+    assert m.reached == (m.status == "reached") and (not m.connected or m.reached or m.status == "step-limit")
 
 
 # -- realisations and obstacle polygons ----------------------------------------------

@@ -119,12 +119,15 @@ def test_statuses_are_an_enum_written_as_their_strings():
     s = Scenario(g, Visibility.incident_only(g), 0, 2, (Obstacle([1, 2], 0.5),))  # 1-2 and 0-2
     ends = {run_mission(s, b, ShortestPathAgent(), np.random.default_rng(0)).status for b in ([], [0])}
     ends.add(run_mission(s, [], Looper(), np.random.default_rng(0), max_steps=3).status)
+    via = Scenario(g, Visibility.incident_only(g), 0, 1, (Obstacle([1, 2], 0.5),), waypoints=(2,))
+    ends.add(run_mission(via, [0], ShortestPathAgent(), np.random.default_rng(0)).status)  # node 2 cut off
     assert ends == set(MissionStatus) and all(isinstance(e, MissionStatus) for e in ends)
     out = io.StringIO()
     csv.writer(out).writerow(sorted(ends))
-    assert out.getvalue().strip() == "cut-off,reached,step-limit"
-    assert json.dumps(sorted(ends)) == '["cut-off", "reached", "step-limit"]'
-    assert [f"{e}" for e in sorted(ends)] == ["cut-off", "reached", "step-limit"]
+    names = ["cut-off", "reached", "step-limit", "waypoint-cut-off"]
+    assert out.getvalue().strip() == ",".join(names)
+    assert json.loads(json.dumps(sorted(ends))) == names
+    assert [f"{e}" for e in sorted(ends)] == names
 
 
 def test_bad_blocked_argument():

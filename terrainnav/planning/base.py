@@ -4,12 +4,15 @@
 bookkeeping; an agent only decides routes:
 
 1. ``begin(scenario, rng)`` once per mission (reset; an agent may cache work
-   that depends only on the scenario across missions);
-2. ``plan(knowledge)`` -> :class:`Plan` from ``knowledge.node`` to the goal
-   on the *known* graph, called before the first observation, and again
+   that depends only on the scenario across missions), and
+   ``begin_leg(knowledge)`` at each waypoint reached, before the next leg's
+   first plan;
+2. ``plan(knowledge)`` -> :class:`Plan` from ``knowledge.node`` to
+   ``knowledge.target`` (the current leg's stop) on the *known* graph,
+   called before the first observation, at the start of each later leg, and
    whenever ``needs_replan`` says so or the current plan has been walked to
-   its end without reaching the goal (RPP's walk to a vantage point);
-   returning ``None`` means "the goal is unreachable on what I know";
+   its end without reaching the target (RPP's walk to a vantage point);
+   returning ``None`` means "the target is unreachable on what I know";
 3. ``needs_replan(knowledge, newly_blocked, remaining)`` after each
    observation; the default (SP and Algorithm 1) is "a newly seen blocked
    edge lies on the rest of my intended path".
@@ -48,8 +51,11 @@ class Knowledge:
     walked : list of int
         Nodes walked so far, start first, ``node`` last.
     goal : int, optional
-        Where the agent is heading now; ``None`` (the default) means the
-        scenario's goal.  Agents plan to :attr:`target`.
+        Where the agent is heading now, the current leg's target; ``None``
+        (the default) means the scenario's goal.  Agents plan to :attr:`target`.
+    leg : int
+        The current leg: the agent is heading from ``scenario.stops[leg]`` to
+        ``scenario.stops[leg + 1]`` (0 without waypoints).
     """
 
     scenario: object
@@ -59,6 +65,7 @@ class Knowledge:
     step: int = 0
     walked: list = field(default_factory=list)
     goal: int | None = None
+    leg: int = 0
 
     @property
     def target(self) -> int:
@@ -91,6 +98,13 @@ class Agent(ABC):
 
     def begin(self, scenario, rng: np.random.Generator) -> None:
         """Reset for a new mission on ``scenario``."""
+
+    def begin_leg(self, knowledge: Knowledge) -> None:
+        """A leg after the first starts: ``knowledge.node`` is the waypoint just reached
+        and ``knowledge.target`` the next stop (``run_mission`` calls :meth:`plan` next).
+
+        The default does nothing; :meth:`interest` is read again afterwards.
+        """
 
     def interest(self):
         """Edges whose observation this agent reads, besides those that may be blocked.

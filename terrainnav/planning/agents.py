@@ -6,7 +6,10 @@ the observe / replan / step loop.
 - :class:`ShortestPathAgent` follows the shortest path of the known graph
   and replans only when a blockage on it is seen.
 - :class:`RewardAgent` samples a path tree ``P0`` once per mission from the
-  start on the full map and turns it into the edge utility ``U``; at every
+  start on the full map and turns it into the edge utility ``U`` (on a
+  mission with waypoints, once per leg: a tree from the waypoint reached to
+  the next stop on the known graph, or trees over every remaining leg with
+  ``utility="tour"``); at every
   (re)plan it samples a fresh tree from its current node on the known graph
   and follows ``argmax lam * R_obs(P) - cost(P)`` over the tree's paths.
   ``U`` is *not* recomputed on replan (the paper computes it once, line 3 of
@@ -45,6 +48,8 @@ from .utility import PRESETS, UtilityView, check_lambda, edge_utility
 
 #: Relative margin a later candidate needs to beat an earlier one.
 TIE_RTOL = 1e-9
+#: How a reward agent's utility covers a mission with waypoints (``RewardAgent(utility=...)``).
+UTILITY_MODES = ("leg", "tour")
 
 
 class ShortestPathAgent(Agent):
@@ -116,6 +121,16 @@ class RewardAgent(Agent):
         :func:`~terrainnav.planning.utility.edge_utility`.
     recompute_utility : bool, default False
         Re-derive ``U`` from every replan's tree (the paper computes it once).
+    utility : {"leg", "tour"}, default "leg"
+        On a mission with waypoints: ``"leg"`` (the paper's method per leg) derives
+        ``U`` at the start of each leg from one tree, from the agent's node to the
+        leg's target on the known graph; ``"tour"`` samples a tree for every
+        remaining leg (from the node to the next stop, then stop to stop) and sums
+        their utilities.  Each tree's ``U`` is normalised as for a single mission
+        (in ``[0, 1]`` with ``normalization="paper"``) and the sum is not divided
+        by the number of legs: an edge is worth its utility once for each
+        remaining leg whose tree uses it, so ``U`` may reach that number.
+        Without waypoints both are the paper's single tree.
     heuristic : bool, default True
         A* for the tree's children (False: plain Dijkstra; same paths' costs).
     max_paths : int, default 100_000
@@ -132,10 +147,14 @@ class RewardAgent(Agent):
     """
 
     def __init__(self, lam, n=4, r=4, m=None, *, preset=None, obstacle=None, keep_duplicates=None,
-                 normalization=None, recompute_utility=False, heuristic=True, max_paths=100_000, ties="index",
-                 name=None):
+                 normalization=None, recompute_utility=False, utility="leg", heuristic=True, max_paths=100_000,
+                 ties="index", name=None):
         self.lam = check_lambda(lam)
         self.ties = check_ties(ties)
+        if utility not in UTILITY_MODES:
+            raise InvalidParameterError(f"utility must be one of {UTILITY_MODES}, got {utility!r}")
+        #: How ``U`` covers a mission with waypoints: ``"leg"`` or ``"tour"``.
+        self.utility_mode = utility
         if preset is not None and preset not in PRESETS:
             raise InvalidParameterError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
         opts = dict(PRESETS[preset or "paper"])
@@ -189,13 +208,30 @@ class RewardAgent(Agent):
                                    ties=self.ties, tie_seed=tie_seed)
 
     def begin(self, scenario, rng: np.random.Generator) -> None:
-        """Sample ``P0`` from the start on the full map and set ``U`` (Algorithm 1, lines 1-3)."""
+        """Sample ``P0`` from the start on the full map and set ``U`` (Algorithm 1, lines 1-3);
+        with waypoints, ``P0`` runs to the first waypoint (or, ``utility="tour"``, one tree per leg)."""
         self._rng = rng
         self._tie_rng = tie_stream(rng) if self.ties == "random" else None
         self.hops = obstacle_hops(self.m, scenario.graph, scenario.terrain)
         self.timings = {"trees": 0, "trees_ms": 0.0, "rewards_ms": 0.0}
-        tree0 = self._tree(scenario.graph, scenario.start, scenario.goal, None)
-        self.utility = edge_utility(tree0, normalization=self.normalization)   # zeros for an empty tree
+        self._set_utility(scenario, scenario.stops, None)
+
+    def begin_leg(self, knowledge: Knowledge) -> None:
+        """A new leg: ``U`` from a tree from the waypoint reached to the next stop on the known
+        graph (``utility="tour"``: trees over every remaining leg, summed)."""
+        s = knowledge.scenario
+        self._set_utility(s, (knowledge.node, *s.stops[knowledge.leg + 1:]), knowledge.open_mask)
+
+    def _set_utility(self, scenario, stops, open_mask):
+        """``U`` of the tree from ``stops[0]`` to ``stops[1]``, or with ``utility="tour"`` the sum of
+        the trees' utilities over every consecutive pair of ``stops``."""
+        pairs = list(zip(stops[:-1], stops[1:]))
+        if self.utility_mode == "leg":
+            pairs = pairs[:1]
+        u = np.zeros(scenario.graph.n_edges)
+        for a, b in pairs:
+            u += edge_utility(self._tree(scenario.graph, a, b, open_mask), normalization=self.normalization)
+        self.utility = u                                  # zeros for empty trees
         self._view = UtilityView(scenario.visibility, self.utility)
 
     def interest(self):
@@ -287,10 +323,11 @@ def make_agent(spec: str, scenario=None) -> Agent:
         except TypeError as err:
             raise InvalidParameterError(f"agent {spec!r}: {err}") from None
     elif key == "rpp":
-        from .rpp import RPPAgent  # lazy: RPP is optional and heavy
+        from .rpp import RPPAgent, refuse_waypoints  # lazy: RPP is optional and heavy
 
         if scenario is None:
             raise InvalidParameterError("agent 'rpp' needs the scenario (its prior is the obstacle probabilities)")
+        refuse_waypoints(scenario)
         try:
             agent = RPPAgent(scenario.probabilities, **opts)
         except TypeError as err:

@@ -50,6 +50,15 @@ def budget_message(n_uncertain: int, max_worlds: int) -> str:
             f"(time and memory grow as 2^N)")
 
 
+def refuse_waypoints(scenario) -> None:
+    """RPP's belief tree and its feasible-world prior are built on the scenario's one start-goal
+    pair; refuse (InvalidParameterError) a scenario with waypoints."""
+    if getattr(scenario, "waypoints", ()):
+        raise InvalidParameterError(
+            f"agent 'rpp' plans from the start to the goal only (its prior keeps the worlds in which the goal "
+            f"can be reached); it cannot fly a scenario with {len(scenario.waypoints)} waypoint(s)")
+
+
 # -- the agent ----------------------------------------------------------------
 class RPPAgent(Agent):
     """The RPP baseline behind the :class:`~terrainnav.planning.base.Agent` interface.
@@ -113,6 +122,7 @@ class RPPAgent(Agent):
 
     # -- mission state -------------------------------------------------------
     def begin(self, scenario, rng=None) -> None:
+        refuse_waypoints(scenario)
         if len(self.prior) != scenario.n_obstacles:
             raise InvalidScenarioError(f"RPP prior has {len(self.prior)} probabilities but the scenario "
                                        f"has {scenario.n_obstacles} obstacles")

@@ -8,7 +8,8 @@ caller adds (an experiment's ``p``, ``map``, ``preset``...).
 The trials CSV has :data:`COLUMNS` first -- the first seven are the core
 ``trial, agent, cost, steps, replans, plan_ms, reached`` -- then the ``extra``
 keys in first-seen order, then the walked route's figures
-(:data:`FIGURE_COLUMNS`, :mod:`terrainnav.route_stats`) when the records have them.  Costs are written with ``repr`` (every bit kept),
+(:data:`FIGURE_COLUMNS`, :mod:`terrainnav.route_stats`) when the records have
+them, then, when some record flew waypoints, :data:`WAYPOINT_COLUMNS`.  Costs are written with ``repr`` (every bit kept),
 flags as ``0``/``1``, ``plan_ms`` (wall time) to the microsecond, a realisation
 as ``;``-joined obstacle indices.
 
@@ -38,6 +39,9 @@ CORE_COLUMNS = COLUMNS[:7]
 #: The walked route's figures, last in the CSV: metres, degrees, Tobler seconds, the cost's unit
 #: (``terrainnav.route_stats.TRIAL_FIGURES``, which measures them).
 FIGURE_COLUMNS = ("length_m", "length_3d_m", "ascent_m", "descent_m", "max_slope_deg", "time_s", "cost_unit")
+#: A tour's columns, at the very end when some record flew waypoints: the waypoints in the order
+#: flown (``;``-joined node ids), how many were reached, and the step at which each was.
+WAYPOINT_COLUMNS = ("waypoints", "waypoints_reached", "waypoint_steps")
 
 
 @dataclass
@@ -59,6 +63,8 @@ class Trial:
     extra: dict = field(default_factory=dict)
     mission: object = field(default=None, repr=False, compare=False)
     figures: dict = field(default_factory=dict)
+    waypoints: tuple = ()
+    waypoint_steps: tuple = ()
 
     @classmethod
     def of_mission(cls, trial: int, agent: str, mission, *, extra=None, keep: bool = False,
@@ -71,7 +77,12 @@ class Trial:
         m = mission
         return cls(int(trial), agent, m.cost, m.steps, m.replans, m.plan_ms, m.reached, m.connected, m.true_cost,
                    m.status, len(m.vantage_points), tuple(m.blocked), dict(extra or {}), m if keep else None,
-                   dict(figures or {}))
+                   dict(figures or {}), tuple(getattr(m, "waypoints", ())), tuple(getattr(m, "waypoint_steps", ())))
+
+    @property
+    def waypoints_reached(self) -> int:
+        """How many of the waypoints the mission reached."""
+        return len(self.waypoint_steps)
 
     def column(self, name: str):
         """The value of column ``name`` (a :data:`COLUMNS` field or an ``extra`` key)."""
@@ -86,6 +97,9 @@ class Trial:
                "blocked": ";".join(str(i) for i in self.blocked)}
         out.update({k: csv_value(v) for k, v in self.extra.items() if k not in out})
         out.update({k: csv_value(v) for k, v in self.figures.items() if k not in out})
+        if self.waypoints:
+            out.update(waypoints=csv_value(self.waypoints), waypoints_reached=self.waypoints_reached,
+                       waypoint_steps=csv_value(self.waypoint_steps))
         return out
 
     def replace(self, **changes) -> "Trial":
@@ -118,11 +132,13 @@ def csv_columns(records) -> list:
             if k not in seen:
                 seen.add(k)
                 cols.append(k)
-    for r in records:  # the route figures come last, after every extra column
+    for r in records:  # the route figures come after every extra column
         for k in r.figures:
             if k not in seen:
                 seen.add(k)
                 cols.append(k)
+    if any(r.waypoints for r in records):  # and a tour's columns last
+        cols += [c for c in WAYPOINT_COLUMNS if c not in seen]
     return cols
 
 
@@ -157,7 +173,7 @@ def read_trials_csv(path) -> list:
         missing = [c for c in CORE_COLUMNS if c not in names]
         if missing:
             raise InvalidScenarioError(f"{p}: not a trials CSV (missing column {missing[0]!r})")
-        extra = [c for c in names if c not in COLUMNS and c not in FIGURE_COLUMNS]
+        extra = [c for c in names if c not in COLUMNS and c not in FIGURE_COLUMNS and c not in WAYPOINT_COLUMNS]
         figs = [c for c in FIGURE_COLUMNS if c in names]
         out = []
         for row in rd:
@@ -165,10 +181,15 @@ def read_trials_csv(path) -> list:
                              int(row["replans"]), float(row["plan_ms"]), row["reached"] in ("1", "True"),
                              row.get("connected", "1") in ("1", "True"),
                              float(row.get("true_cost") or "nan"), row.get("status", ""),
-                             int(row.get("vantage_points") or 0),
-                             tuple(int(i) for i in (row.get("blocked") or "").split(";") if i),
-                             {k: row[k] for k in extra}, None, {k: row[k] for k in figs if row[k] != ""}))
+                             int(row.get("vantage_points") or 0), _ints(row.get("blocked")),
+                             {k: row[k] for k in extra}, None, {k: row[k] for k in figs if row[k] != ""},
+                             _ints(row.get("waypoints")), _ints(row.get("waypoint_steps"))))
     return out
+
+
+def _ints(field) -> tuple:
+    """A ``;``-joined CSV field of integers as a tuple (empty or absent: ``()``)."""
+    return tuple(int(i) for i in (field or "").split(";") if i)
 
 
 def mean_std(values) -> tuple:

@@ -10,6 +10,7 @@ every λ.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -42,18 +43,18 @@ def check_p_estimate(p_estimate):
 def scaled_probabilities(scenario, factor) -> Scenario:
     """``scenario`` with every obstacle's probability multiplied by ``factor`` (capped at 1)."""
     obs = tuple(Obstacle(o.edges, min(1.0, o.p * float(factor)), dict(o.meta)) for o in scenario.obstacles)
-    return Scenario(scenario.graph, scenario.visibility, scenario.start, scenario.goal, obs,
-                    scenario.terrain, scenario.name, dict(scenario.meta))
+    return dataclasses.replace(scenario, obstacles=obs, meta=dict(scenario.meta))
 
 
 def connected_realizations(scenario, trials, seed, *, key=None, max_draws=None):
-    """The first ``trials`` realisations of the draw stream that connect start and goal.
+    """The first ``trials`` realisations of the draw stream that connect every stop to the next
+    (start and goal, without waypoints).
 
     Returns ``(draw_indices, realisations, draws)``.  ``key=None`` draws
     realisation ``t`` with ``realization_rng(seed, t)``; a ``key`` tuple with
     ``stream(seed, *key, t)``, an independent stream.
     """
-    from ..planning.sampling import shortest_path
+    from ..tour import tour_cost
 
     limit = 50 * trials + 200 if max_draws is None else int(max_draws)
     idx, reals, cache = [], [], {}
@@ -64,16 +65,16 @@ def connected_realizations(scenario, trials, seed, *, key=None, max_draws=None):
         real = scenario.draw_realization(rng)
         ok = cache.get(real)
         if ok is None:
-            ok = shortest_path(g, scenario.start, scenario.goal, open_mask=~scenario.blocked_mask(real))[0] \
-                is not None
+            ok = tour_cost(g, scenario.stops, open_mask=~scenario.blocked_mask(real))[1]
             cache[real] = ok
         if ok:
             idx.append(t)
             reals.append(real)
         t += 1
     if not reals:
-        raise InvalidScenarioError(f"every one of {t} realisations drawn from the estimate cuts the goal off "
-                                   "the start; lower the blockage estimate")
+        raise InvalidScenarioError(f"every one of {t} realisations drawn from the estimate cuts the goal "
+                                   f"{'or a waypoint ' if scenario.waypoints else ''}off the start; lower the "
+                                   "blockage estimate")
     return idx, reals, t
 
 

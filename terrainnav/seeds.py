@@ -16,6 +16,7 @@ Keys in use:
 ``(5, k, t)``               the tuner's robustness realisations at factor ``k``
 ``(6,)``                    the gain predictor's utility trees
 ``(8,)``                    the seed of a ``lambda=auto`` tuning (32 bits)
+``(9, t)``                  world ``t`` of the prior drawn to order waypoints
 experiment keys             :mod:`terrainnav.experiments.units` (realisation
                             blocks drawn in turn from one stream, unit seeds)
 ==========================  =====================================================

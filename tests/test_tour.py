@@ -261,3 +261,57 @@ def test_utility_modes():
     a = run_mission(s, [], make_agent("lambda=3:n=3:r=2"), np.random.default_rng(5))
     b = run_mission(s, [], make_agent("lambda=3:n=3:r=2:utility=tour"), np.random.default_rng(5))
     np.testing.assert_array_equal(a.path, b.path)
+
+
+# -- many missions: simulate, the trials CSV, the tuner ---------------------------------
+def small_tour_scenario():
+    from terrainnav import envs
+
+    s = envs.plateau_map(p=0.5, n_chokepoints=6)
+    rc = {tuple(v): i for i, v in enumerate(s.graph.node_rc.tolist())}
+    return s.with_waypoints((rc[(2, 9)], rc[(9, 2)]))
+
+
+def test_simulate_flies_the_waypoints_and_records_them(tmp_path):
+    from terrainnav.records import WAYPOINT_COLUMNS, read_trials_csv, write_trials_csv
+    from terrainnav.simulate import simulate
+
+    s = small_tour_scenario()
+    kw = dict(trials=6, seed=2, keep_missions=True)
+    rows = simulate(s, ["sp", "lambda=0", "lambda=3"], **kw)
+    par = simulate(s, ["sp", "lambda=0", "lambda=3"], jobs=2, **kw)
+    assert [r.row() | {"plan_ms": 0} for r in rows] == [r.row() | {"plan_ms": 0} for r in par]
+    for r in rows:
+        m = r.mission
+        assert r.waypoints == s.waypoints == m.waypoints and r.waypoint_steps == m.waypoint_steps
+        assert r.reached == r.connected and (r.waypoints_reached == 2 or not r.connected)
+        assert m.cost >= m.true_cost - 1e-9 if r.connected else r.status != "reached"
+    for sp, zero in zip(rows[0::3], rows[1::3]):                    # lambda = 0 is SP, trial by trial
+        assert (sp.cost, sp.steps, sp.replans, sp.waypoint_steps) == \
+            (zero.cost, zero.steps, zero.replans, zero.waypoint_steps)
+    p = write_trials_csv(rows, tmp_path / "t.csv")
+    header = p.read_text().splitlines()[0].split(",")
+    assert tuple(header[-3:]) == WAYPOINT_COLUMNS
+    back = read_trials_csv(p)
+    assert [(b.waypoints, b.waypoint_steps) for b in back] == [(r.waypoints, r.waypoint_steps) for r in rows]
+    plain = simulate(s.with_waypoints(()), ["sp"], trials=2, seed=2)      # no waypoints: no tour columns
+    p = write_trials_csv(plain, tmp_path / "p.csv")
+    assert not set(WAYPOINT_COLUMNS) & set(p.read_text().splitlines()[0].split(","))
+    with pytest.raises(InvalidParameterError, match="waypoint"):
+        simulate(s, ["rpp"], trials=1)
+
+
+def test_the_tuner_flies_tours():
+    from terrainnav.simulate import simulate
+    from terrainnav.tuning import scaled_probabilities, tune_lambda
+    from terrainnav.tuning.flights import connected_realizations
+
+    s = small_tour_scenario()
+    assert scaled_probabilities(s, 0.5).waypoints == s.waypoints
+    _, reals, _ = connected_realizations(s, 5, seed=1)
+    for r in reals:                                                  # every leg connected
+        legs = oracle_legs(true_digraph(s.graph, s.blocked_mask(r)), s.stops)
+        assert all(np.isfinite(legs))
+    res = tune_lambda(s, lambdas=(3,), trials=4, seed=1, halving=False, robustness=False)
+    sp = simulate(s, ["sp"], realizations=[list(x) for x in res.realizations], seed=1)
+    assert [r.cost for r in sp] == res.costs[0.0]                   # the tuner's SP flies the same tours

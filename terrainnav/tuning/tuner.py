@@ -3,8 +3,8 @@
 Strategy of the tuner (``N = trials``, ``K`` candidates λ > 0, ``eta = 2``):
 
 1. draw realisations from the estimate until ``N`` of them connect start and
-   goal (those that do not are counted and left out, like the paper's
-   "Num. Runs");
+   goal (through every waypoint of the scenario, which each mission flies;
+   those that do not are counted and left out, like the paper's "Num. Runs");
 2. λ = 0 *is* the SP agent (planner invariant: same mission, trial by trial),
    so it is flown once per realisation as the SP agent and is always a
    candidate (it is also the SP baseline);

@@ -108,7 +108,7 @@ LAYERS = (
     ("containers", ("terrainnav.terrain", "terrainnav.graph", "terrainnav.visibility.container",
                     "terrainnav.visibility.options", "terrainnav.planning.base", "terrainnav.records")),
     ("stage functions", ()),
-    ("reports", ("terrainnav.plot", "terrainnav.export")),
+    ("reports", ("terrainnav.plot", "terrainnav.export", "terrainnav.gpx")),
     ("command jobs", ("terrainnav.pipeline", "terrainnav.sources", "terrainnav.route", "terrainnav.route_files",
                       "terrainnav.summary", "terrainnav.layers", "terrainnav.simulate_files", "terrainnav.tuning_files",
                       "terrainnav.experiments")),

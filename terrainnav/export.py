@@ -118,14 +118,21 @@ def _route_summary(terrain, graph, route, z, cost_model=None):
             "elevation_min_m": round(float(np.nanmin(z)), 2), "elevation_max_m": round(float(np.nanmax(z)), 2)}
 
 
-def _collect(terrain, graph, route_nodes, start, goal, vantage, cost_model=None):
-    """Validated points of a route export: everything both writers need."""
+def _collect(terrain, graph, route_nodes, start, goal, vantage, cost_model=None, waypoints=(), waypoint_steps=None):
+    """Validated points of a route export: everything both writers need.
+
+    ``pts["waypoints"]`` holds ``(lon, lat, z)`` per waypoint and
+    ``pts["legs"]`` the route's :class:`~terrainnav.legs.Leg` pieces.
+    """
+    from .legs import route_legs
+
     _check_map(terrain, graph)
     route = _node_list(route_nodes, graph.n_nodes, "route")
     start = check_node(start, graph.n_nodes, "start")
     goal = check_node(goal, graph.n_nodes, "goal")
+    wps = [check_node(w, graph.n_nodes, f"waypoints[{i}]") for i, w in enumerate(waypoints)]
     vps = _vantage_items(vantage, route, graph.n_nodes)
-    special = np.array([start, goal] + [v for v, _, _ in vps], dtype=np.int64)
+    special = np.array([start, goal] + [v for v, _, _ in vps] + wps, dtype=np.int64)
     lon, lat, z = node_lonlat(terrain, graph, np.concatenate([route, special]))
     if not (np.isfinite(lon).all() and np.isfinite(lat).all()):
         raise InvalidParameterError("reprojection to lon/lat failed for some route points (check the map's CRS)")
@@ -133,8 +140,16 @@ def _collect(terrain, graph, route_nodes, start, goal, vantage, cost_model=None)
     pts = {"route": (lon[:n], lat[:n], z[:n]), "start": (lon[n], lat[n], z[n]),
            "goal": (lon[n + 1], lat[n + 1], z[n + 1])}
     pts["vantage"] = [(lon[n + 2 + i], lat[n + 2 + i], z[n + 2 + i]) for i in range(len(vps))]
+    w0 = n + 2 + len(vps)
+    pts["waypoints"] = [(lon[w0 + i], lat[w0 + i], z[w0 + i]) for i in range(len(wps))]
+    pts["legs"] = route_legs(route, wps, goal, waypoint_steps) if wps else []
     summary = _route_summary(terrain, graph, route, z[:n], cost_model)
     steps = {int(v): i for i, v in reversed(list(enumerate(route.tolist())))}
+    # on a tour, a waypoint's step is where the tour reached it, the goal's where the tour ends on it
+    reached = {leg.number - 1: leg.last_step for leg in pts["legs"] if leg.complete}
+    pts["waypoint_steps"] = [reached.get(i) for i in range(len(wps))]
+    if wps:
+        steps[goal] = reached.get(len(wps))
     return route, start, goal, vps, pts, summary, steps
 
 
@@ -146,7 +161,8 @@ def _position(lon, lat, z):
 
 
 # -- GeoJSON -------------------------------------------------------------------
-def geojson_route(terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None, areas=()) -> dict:
+def geojson_route(terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None, areas=(), waypoints=(),
+                  waypoint_steps=None, leg_properties=()) -> dict:
     """The GeoJSON FeatureCollection :func:`write_geojson` writes, as a dict.
 
     Features: the route (``LineString``, positions ``[lon, lat, elevation_m]``),
@@ -161,18 +177,33 @@ def geojson_route(terrain, graph, route_nodes, *, start, goal, vantage=(), prope
     ``bbox`` is ``[west, south, min elevation, east, north, max elevation]``
     (RFC 7946 §5: 2 x 3 numbers for 3-D positions).
 
+    A tour (``waypoints``: node ids in visiting order; ``waypoint_steps``:
+    the steps at which the route reached them, by default found on the route,
+    see :mod:`terrainnav.legs`) adds a ``waypoint`` Point per waypoint between
+    start and goal (``name`` ``W1``, ``W2``..., ``order``, and ``step`` null
+    when not reached) and, after the points, one ``leg`` LineString per leg
+    (``leg``, ``from``, ``to``, ``first_step``, ``last_step``, ``complete``,
+    the leg's figures, and ``leg_properties[k]`` for leg ``k + 1``); the route
+    feature then says how many ``waypoints`` and ``legs`` it has.
+
     ``areas`` adds ``MultiPolygon`` features after the points: dicts with
     ``kind`` (``"obstacle"``, ``"viewshed"``), ``polygons`` (lon/lat rings, as
     :mod:`terrainnav.shapes` makes them) and further properties.
     """
     model = (properties or {}).get("cost_model")
-    route, start, goal, vps, pts, summary, steps = _collect(terrain, graph, route_nodes, start, goal, vantage, model)
+    route, start, goal, vps, pts, summary, steps = _collect(terrain, graph, route_nodes, start, goal, vantage, model,
+                                                            waypoints, waypoint_steps)
     props = {"kind": "route", **summary, **jsonable(dict(properties or {}))}
+    if pts["waypoints"]:
+        props.update(waypoints=len(pts["waypoints"]), legs=len(pts["legs"]))
     lon, lat, z = pts["route"]
-    line = [_position(a, b, c) for a, b, c in zip(lon, lat, z)]
-    if len(line) == 1:
-        line = line * 2  # a LineString needs two positions; a one-node route stands still
-    feats = [{"type": "Feature", "geometry": {"type": "LineString", "coordinates": line}, "properties": props}]
+
+    def line_of(a, b):
+        line = [_position(*p) for p in zip(lon[a:b + 1], lat[a:b + 1], z[a:b + 1])]
+        return line * 2 if len(line) == 1 else line  # a LineString needs two positions; one node stands still
+
+    feats = [{"type": "Feature", "geometry": {"type": "LineString", "coordinates": line_of(0, len(lon) - 1)},
+              "properties": props}]
 
     def point(kind, node, where, step, extra=None):
         lo, la, el = where
@@ -184,12 +215,25 @@ def geojson_route(terrain, graph, route_nodes, *, start, goal, vantage=(), prope
                 "properties": p}
 
     feats.append(point("start", start, pts["start"], steps.get(start)))
+    for i, (node, where) in enumerate(zip(waypoints, pts["waypoints"])):
+        feats.append(point("waypoint", int(node), where, pts["waypoint_steps"][i],
+                           {"name": f"W{i + 1}", "order": i + 1}))
     feats.append(point("goal", goal, pts["goal"], steps.get(goal)))
     for i, ((node, step, extra), where) in enumerate(zip(vps, pts["vantage"])):
         feats.append(point("vantage", node, where, step, {"name": f"V{i + 1}", **extra}))
-    all_lon = np.concatenate([lon, [p[0] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
-    all_lat = np.concatenate([lat, [p[1] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
-    all_z = np.concatenate([z, [p[2] for p in (pts["start"], pts["goal"], *pts["vantage"])]])
+    extra_legs = list(leg_properties)
+    for leg in pts["legs"]:
+        a, b = leg.first_step, leg.last_step
+        lp = {"kind": "leg", "name": f"leg {leg.number}", **leg.to_dict(),
+              **_route_summary(terrain, graph, route[a:b + 1], z[a:b + 1], model)}
+        if leg.number <= len(extra_legs):
+            lp.update(jsonable(dict(extra_legs[leg.number - 1])))
+        feats.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": line_of(a, b)},
+                      "properties": lp})
+    marks = (pts["start"], pts["goal"], *pts["vantage"], *pts["waypoints"])
+    all_lon = np.concatenate([lon, [p[0] for p in marks]])
+    all_lat = np.concatenate([lat, [p[1] for p in marks]])
+    all_z = np.concatenate([z, [p[2] for p in marks]])
     for area in areas:
         polys = area["polygons"]
         if not polys:
@@ -212,7 +256,8 @@ def _bbox(lon, lat, z):
     return lo + hi
 
 
-def write_geojson(path, terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None):
+def write_geojson(path, terrain, graph, route_nodes, *, start, goal, vantage=(), properties=None, waypoints=(),
+                  waypoint_steps=None):
     """Write a route as RFC 7946 GeoJSON (WGS 84 lon/lat), atomically.
 
     Parameters
@@ -231,6 +276,8 @@ def write_geojson(path, terrain, graph, route_nodes, *, start, goal, vantage=(),
         Node ids, ``(step, node, revealed_edges)`` tuples, or dicts with ``"node"``.
     properties : dict, optional
         Extra route properties (``lambda``, ``cost``, ``replans``...); JSON-safe values.
+    waypoints, waypoint_steps : optional
+        A tour's waypoints (node ids, in order) and the steps at which the route reached them.
 
     Returns
     -------
@@ -238,7 +285,7 @@ def write_geojson(path, terrain, graph, route_nodes, *, start, goal, vantage=(),
         The document written.  See :func:`geojson_route` for its features.
     """
     doc = geojson_route(terrain, graph, route_nodes, start=start, goal=goal, vantage=vantage,
-                        properties=properties)
+                        properties=properties, waypoints=waypoints, waypoint_steps=waypoint_steps)
     _write_text(path, geojson_text(doc), "GeoJSON")
     return doc
 

@@ -2,10 +2,11 @@
 
 The document holds, in folders: the route (a ``LineString`` of
 ``lon,lat,elevation`` clamped to the ground, its figures in the
-description), the start, goal and vantage points ``V1``, ``V2``... as
-``Placemark`` points, the obstacles as polygons (blocked filled, possible
-outlined) and each vantage point's first-seen cells as a polygon in its
-colour.  Built with :mod:`xml.etree.ElementTree` from what
+description), a tour's legs (one ``LineString`` each, alternating two
+colours), the start, the waypoints ``W1``, ``W2``..., the goal and the
+vantage points ``V1``, ``V2``... as ``Placemark`` points, the obstacles as
+polygons (blocked filled, possible outlined) and each vantage point's
+first-seen cells as a polygon in its colour.  Built with :mod:`xml.etree.ElementTree` from what
 :mod:`terrainnav.export` and :mod:`terrainnav.shapes` compute, so the
 positions are the GeoJSON and GPX exports' own.
 """
@@ -24,13 +25,15 @@ ROUTE_DATA = ("length_m", "length_3d_m", "ascent_m", "descent_m", "max_slope_deg
 # KML colours are aabbggrr: Okabe-Ito blue, black, vermillion, and the vantage colours.
 _STYLES = {
     "route": ("line", "ffb27200", 4), "start": ("icon", "ff739e00", None), "goal": ("icon", "ff009fe6", None),
-    "vantage": ("icon", "ffe9b456", None), "blocked": ("poly", "8c005ed5", "ff005ed5"),
+    "vantage": ("icon", "ffe9b456", None), "waypoint": ("icon", "ffa779cc", None),
+    "leg1": ("line", "ffb27200", 5), "leg2": ("line", "ff00d5ff", 5), "blocked": ("poly", "8c005ed5", "ff005ed5"),
     "possible": ("poly", "00005ed5", "ff005ed5"),
 }
 _VIEW_COLOURS = ("e9b456", "42e4f0", "a779cc", "739e00")  # sky, yellow, purple, green (bbggrr)
 _ICONS = {"start": "http://maps.google.com/mapfiles/kml/paddle/grn-circle.png",
           "goal": "http://maps.google.com/mapfiles/kml/paddle/red-stars.png",
-          "vantage": "http://maps.google.com/mapfiles/kml/shapes/triangle.png"}
+          "vantage": "http://maps.google.com/mapfiles/kml/shapes/triangle.png",
+          "waypoint": "http://maps.google.com/mapfiles/kml/paddle/purple-square.png"}
 
 
 def _sub(parent, tag, text=None, **attrib):
@@ -57,7 +60,7 @@ def _style(doc, sid, kind, colour, extra):
         _sub(ls, "width", extra)
     elif kind == "icon":
         ic = _sub(st, "IconStyle")
-        _sub(ic, "color", colour if sid == "vantage" else "ffffffff")
+        _sub(ic, "color", colour if sid in ("vantage", "waypoint") else "ffffffff")
         _sub(_sub(ic, "Icon"), "href", _ICONS[sid])
     else:
         ls = _sub(st, "LineStyle")
@@ -81,8 +84,8 @@ def kml_text(geojson_doc, *, name="terrainnav route", description=None) -> str:
     """The KML document of a route export (the dict :func:`terrainnav.export.geojson_route` builds).
 
     The GeoJSON document's features become placemarks: the route line,
-    its points (``start``, ``goal``, ``vantage``) and its areas
-    (``obstacle``, ``viewshed``).
+    a tour's ``leg`` lines, its points (``start``, ``waypoint``, ``goal``,
+    ``vantage``) and its areas (``obstacle``, ``viewshed``).
     """
     ET.register_namespace("", KML_NS)
     root = ET.Element(f"{{{KML_NS}}}kml")
@@ -94,7 +97,7 @@ def kml_text(geojson_doc, *, name="terrainnav route", description=None) -> str:
         _style(doc, sid, kind, colour, extra)
     for i, c in enumerate(_VIEW_COLOURS):
         _style(doc, f"view{i}", "poly", f"59{c}", f"ff{c}")
-    folders = {k: None for k in ("Route", "Waypoints", "Obstacles", "Viewsheds")}
+    folders = {k: None for k in ("Route", "Legs", "Waypoints", "Obstacles", "Viewsheds")}
 
     def folder(title):
         if folders[title] is None:
@@ -119,12 +122,23 @@ def kml_text(geojson_doc, *, name="terrainnav route", description=None) -> str:
             _sub(ls, "tessellate", 1)
             _sub(ls, "altitudeMode", "clampToGround")
             _sub(ls, "coordinates", _coords(geom["coordinates"]))
-        elif kind in ("start", "goal", "vantage"):
+        elif kind == "leg":
+            pm = _sub(folder("Legs"), "Placemark")
+            _sub(pm, "name", f"leg {props.get('leg')}: {props.get('from')} to {props.get('to')}")
+            _sub(pm, "description", f"steps {props.get('first_step')} to {props.get('last_step')}, "
+                                    f"{props.get('length_m', 0):,.0f} m, cost {props.get('cost', float('nan')):.4g}"
+                 + ("" if props.get("complete", True) else f"; {props.get('to')} not reached"))
+            _sub(pm, "styleUrl", f"#leg{2 - int(props.get('leg', 1)) % 2}")
+            ls = _sub(pm, "LineString")
+            _sub(ls, "tessellate", 1)
+            _sub(ls, "altitudeMode", "clampToGround")
+            _sub(ls, "coordinates", _coords(geom["coordinates"]))
+        elif kind in ("start", "goal", "vantage", "waypoint"):
             pm = _sub(folder("Waypoints"), "Placemark")
             title = props.get("name") or kind.capitalize()
             _sub(pm, "name", title)
             step = props.get("step")
-            where = "off the route" if step is None else f"step {step}"
+            where = ("not reached" if kind == "waypoint" else "off the route") if step is None else f"step {step}"
             elev = props.get("elevation_m")
             _sub(pm, "description", f"{kind}: node {props.get('node')}, {where}"
                  + ("" if elev is None else f", {elev:,.0f} m"))

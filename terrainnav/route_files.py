@@ -74,13 +74,23 @@ def route_vantage(scenario, plan, mission, k=3) -> list:
                                 candidates=(mission.vantage_points or None) if mission is not None else None)
 
 
+def tour_of(scenario, mission) -> dict:
+    """``waypoints`` and ``waypoint_steps`` of the route exported: the mission's when flown
+    (the order flown, the steps each was reached at), else the scenario's (steps found on the intended route)."""
+    if mission is not None and getattr(mission, "waypoints", None) is not None:
+        return {"waypoints": tuple(mission.waypoints), "waypoint_steps": tuple(mission.waypoint_steps)}
+    return {"waypoints": tuple(scenario.waypoints), "waypoint_steps": None}
+
+
 def write_route_outputs(scenario, plan, mission, lam, *, preview=None, geojson=None, gpx=None, kml=None,
                         title=None) -> list:
     """Write the preview image and route exports asked for; returns the paths written.
 
     The route exported is the mission's walked route when a mission was flown,
     else the plan's intended route; its vantage points are the three best of
-    :func:`terrainnav.vantage.route_vantage_points`.  GeoJSON and KML also
+    :func:`terrainnav.vantage.route_vantage_points`.  A tour's waypoints and
+    legs (:func:`tour_of`) go into every file: ``wpt`` and one ``trkseg`` per
+    leg in GPX, points and leg lines in GeoJSON and KML, numbered in the preview.  GeoJSON and KML also
     carry the obstacles (blocked or possible) and each vantage point's
     first-seen cells as polygons (:mod:`terrainnav.shapes`).
     """
@@ -100,6 +110,8 @@ def write_route_outputs(scenario, plan, mission, lam, *, preview=None, geojson=N
     if mission is not None:
         props.update(replans=mission.replans, reached=mission.reached, status=mission.status)
     kw = dict(start=scenario.start, goal=scenario.goal, vantage=vps, properties=props)
+    tour = tour_of(scenario, mission)
+    kw.update(tour)
     texts = {}  # every document is built (and so checked) before any file is opened
     if geojson is not None or kml is not None:
         from .kml import kml_text
@@ -122,7 +134,7 @@ def write_route_outputs(scenario, plan, mission, lam, *, preview=None, geojson=N
         tmp_of = dict(zip(paths, tmps))
         if preview is not None:
             plot.use_file_backend()
-            ax = plot.plot_mission(scenario, plan=plan, mission=mission, lam=lam, title=title)
+            ax = plot.plot_mission(scenario, plan=plan, mission=mission, lam=lam, title=title, **tour)
             try:
                 plot.save_preview(tmp_of[preview], ax)
             finally:

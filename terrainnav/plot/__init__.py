@@ -10,6 +10,7 @@ only this package imports it.
 - :mod:`.decorations`: scale bar, north arrow, point labels, legends;
 - :mod:`.terrain`: hillshaded elevation with contours;
 - :mod:`.mission`: mission previews;
+- :mod:`.tour`: a tour's waypoints and leg numbers on a preview;
 - :mod:`.summaries`: visibility counts, vantage points, cost surface (no route);
 - :mod:`.experiments`: the paper experiments' figures;
 - :mod:`.tuning`: the λ tuner's figure.

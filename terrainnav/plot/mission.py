@@ -18,10 +18,11 @@ from ..vantage import route_vantage_points
 from .decorations import corner_load, group_replans, north_arrow, outside_legend, place_labels, scale_bar
 from .frame import OKABE_ITO, VANTAGE_COLOURS, cell_overlay, cells_outline, dress, edge_cells, frame_of, new_ax
 from .terrain import plot_terrain
+from .tour import draw_tour, tour_caption
 
 
 def _unpack(obj):
-    """(terrain, graph, visibility, start, goal, obstacles, name) of a Scenario or Map."""
+    """(terrain, graph, visibility, start, goal, obstacles, name) of a Scenario or Map (waypoints: see plot_mission)."""
     if hasattr(obj, "start") and hasattr(obj, "graph"):  # Scenario
         return (obj.terrain, obj.graph, obj.visibility, obj.start, obj.goal, tuple(obj.obstacles),
                 getattr(obj, "name", ""))
@@ -64,7 +65,8 @@ def mission_caption(*, cost=None, obs_reward=None, lam=None, replans=None, reach
 
 
 def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None, start=None, goal=None,
-                 obstacles=None, blocked=None, vantage=3, title=None, legend="right", elevation_legend=None):
+                 obstacles=None, blocked=None, vantage=3, title=None, legend="right", elevation_legend=None,
+                 waypoints=None, waypoint_steps=None):
     """A mission preview: terrain, route(s), vantage points, obstacles and a caption.
 
     Parameters
@@ -97,6 +99,13 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         An elevation colour bar stating the contour interval (under the map
         when the legend is on the right, else beside it); default: with a
         legend and a terrain.
+    waypoints : sequence of int, optional
+        A tour's waypoints in visiting order (default: the mission's, else
+        the scenario's); drawn as squares ``W1``, ``W2``..., with each leg of
+        the route numbered (:mod:`terrainnav.plot.tour`).
+    waypoint_steps : sequence of int, optional
+        Steps of the route at which each waypoint was reached (default: the
+        mission's, else found on the route).
 
     The title's lines: ``title``, the caption (cost with its unit, reward,
     λ, replans, outcome) and, on a terrain, the route's figures
@@ -134,6 +143,11 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         start = int(intended[0])
     if goal is None and intended is not None and len(intended):
         goal = int(intended[-1])
+
+    if waypoints is None:
+        waypoints = getattr(mission, "waypoints", None) if mission is not None else None
+        waypoints = getattr(scenario_or_map, "waypoints", ()) if waypoints is None else waypoints
+    waypoints = [int(w) for w in waypoints or ()]
 
     ax = new_ax(ax)
     shape = terrain.shape if terrain is not None else graph.grid_shape
@@ -201,7 +215,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         ax.plot(x, y, color=OKABE_ITO["blue"], lw=5.5, ls=(0, (2.2, 1.2)), zorder=4)
         handles.append(Line2D([], [], color=OKABE_ITO["blue"], lw=5.5, ls=(0, (2.2, 1.2)),
                               path_effects=[pe.Stroke(linewidth=8.0, foreground="white"), pe.Normal()],
-                              label="intended route (first plan)"))
+                              label="intended tour (before any observation)" if waypoints
+                              else "intended route (first plan)"))
         pts.extend(zip(x, y))
 
     labels = []
@@ -226,6 +241,15 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         handles.append(Patch(facecolor=c, alpha=0.6, edgecolor="black",
                              label=f"V{i + 1} (step {step}): sees {len(edges)} new edges{extra}"))
         labels.append((f"V{i + 1}", (x, y), "black"))
+    if waypoint_steps is None and walked is not None and len(walked):
+        waypoint_steps = getattr(mission, "waypoint_steps", None)
+    if waypoints:
+        if max(waypoints) >= graph.n_nodes or min(waypoints) < 0:
+            raise NodeNotFound(f"waypoints name a node outside 0..{graph.n_nodes - 1}")
+        w_labels, w_marks, w_handles = draw_tour(ax, xy, route, waypoints, goal, waypoint_steps)
+        labels += w_labels
+        marks += w_marks
+        handles += w_handles
     for label, node, marker, colour, size in (("Start", start, "o", OKABE_ITO["green"], 150),
                                               ("Goal", goal, "*", OKABE_ITO["orange"], 320)):
         if node is None:
@@ -263,6 +287,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         replans=None if mission is None else int(getattr(mission, "replans", len(replan_nodes))),
         reached=None if mission is None else bool(getattr(mission, "reached", True)),
         steps=None if mission is None else getattr(mission, "steps", None), unit=cost_unit(model))
+    if waypoints:
+        caption += " · " + tour_caption(waypoints, getattr(mission, "waypoint_steps", None), mission is not None)
     if terrain is not None and route is not None and len(route) and tuple(graph.grid_shape or shape) == shape:
         f = route_figures(terrain, graph, route, cost_model=model)
         caption += (f"\n{'walked' if walked is not None and len(walked) else 'intended'} route: "

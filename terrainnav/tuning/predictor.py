@@ -106,6 +106,12 @@ def predict_gain(scenario, *, p=None, seed=0, agent_options=None) -> GainPredict
        - detour(v) prod_{o seen from v} (1 - p_o)``.
     4. The prediction is ``max(0, max_v G(v))``.
 
+    A scenario with waypoints is predicted leg by leg (each leg a start-goal
+    pair, one look per leg, nothing carried over from one leg to the next)
+    and the legs summed: ``gain``, ``sp_cost``, ``exposure`` and ``risks`` are
+    sums, ``coverage`` the share of the tour's exposure the legs' looks see,
+    ``vantage`` and ``detour`` those of the leg whose look gains most.
+
     Cost: one Dijkstra per risk plus two; no simulation.  Ignores risks SP
     meets only after a replan and several looks, so it ranks maps rather than
     forecasting the tuned gain exactly (``docs/tuning.md`` measures how well).
@@ -139,6 +145,8 @@ def predict_gain(scenario, *, p=None, seed=0, agent_options=None) -> GainPredict
 
     check_scenario(scenario)
     p = check_p_estimate(p)
+    if scenario.waypoints:
+        return _tour_prediction(scenario, p, seed, agent_options)
     g = scenario.graph
     s, t = scenario.start, scenario.goal
     path, sp_cost = shortest_path(g, s, t)
@@ -191,3 +199,20 @@ def predict_gain(scenario, *, p=None, seed=0, agent_options=None) -> GainPredict
     expected = sp_cost + exposure
     return GainPrediction(float(best), float(100.0 * best / expected), float(sp_cost), exposure, best_v,
                           float(detour[best_v]) if best_v is not None else 0.0, float(cover), len(risks), source)
+
+
+def _tour_prediction(scenario, p, seed, agent_options) -> GainPrediction:
+    """:func:`predict_gain` of each leg of a tour, summed (see there)."""
+    import dataclasses
+
+    legs = [predict_gain(dataclasses.replace(scenario, start=a, goal=b, waypoints=()), p=p, seed=seed,
+                         agent_options=agent_options)
+            for a, b in zip(scenario.stops[:-1], scenario.stops[1:])]
+    gain = sum(x.gain for x in legs)
+    sp_cost = sum(x.sp_cost for x in legs)
+    exposure = sum(x.exposure for x in legs)
+    best = max(legs, key=lambda x: x.gain)
+    seen = sum(x.coverage * x.exposure for x in legs if x.vantage is not None)
+    return GainPrediction(float(gain), float(100.0 * gain / (sp_cost + exposure)), float(sp_cost), float(exposure),
+                          best.vantage if best.gain > 0 else None, best.detour if best.gain > 0 else 0.0,
+                          float(seen / exposure) if exposure > 0 else 0.0, sum(x.risks for x in legs), legs[0].source)

@@ -128,7 +128,9 @@ def _is_node_id(v) -> bool:
 
 def check_waypoint_ids(waypoints, n_nodes: int) -> tuple:
     """``waypoints`` as a tuple of ints, each a node id in ``0..n_nodes-1``, at most
-    :data:`MAX_WAYPOINTS` of them; InvalidScenarioError otherwise."""
+    :data:`MAX_WAYPOINTS` of them (``None``: none); InvalidScenarioError otherwise."""
+    if waypoints is None:
+        return ()
     if isinstance(waypoints, (str, bytes, dict)) or not hasattr(waypoints, "__iter__"):
         raise InvalidScenarioError(f"waypoints must be a sequence of node ids, got {type(waypoints).__name__}")
     if hasattr(waypoints, "__len__") and len(waypoints) > MAX_WAYPOINTS:

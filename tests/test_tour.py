@@ -315,3 +315,46 @@ def test_the_tuner_flies_tours():
     res = tune_lambda(s, lambdas=(3,), trials=4, seed=1, halving=False, robustness=False)
     sp = simulate(s, ["sp"], realizations=[list(x) for x in res.realizations], seed=1)
     assert [r.cost for r in sp] == res.costs[0.0]                   # the tuner's SP flies the same tours
+
+
+def test_the_gain_predictor_sums_the_legs():
+    import dataclasses
+
+    from terrainnav.tuning import predict_gain
+
+    s = small_tour_scenario()
+    tour = predict_gain(s, seed=3)
+    legs = [predict_gain(dataclasses.replace(s, start=a, goal=b, waypoints=()), seed=3)
+            for a, b in zip(s.stops[:-1], s.stops[1:])]
+    assert tour.gain == pytest.approx(sum(x.gain for x in legs))
+    assert tour.sp_cost == pytest.approx(sum(x.sp_cost for x in legs))
+    assert tour.sp_cost == pytest.approx(shortest_tour(s.graph, s.stops)[1])
+    assert tour.risks == sum(x.risks for x in legs)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (5, "waypoints must be a sequence"), ("12", "waypoints must be a sequence"), ({1: 2}, "must be a sequence"),
+    ([1.0], r"waypoints\[0\] = 1.0 is not a node id"), ([True], r"waypoints\[0\] = True"), ([[1]], r"\[0\] = \[1\]"),
+    ([-1], r"waypoints\[0\] = -1"), ([2 ** 64], r"waypoints\[0\] = 18446744073709551616"),
+    ([1, 1], r"waypoints\[1\] = 1 equals its neighbour waypoints\[0\]"), ([0], "waypoints\\[0\\] = 0 equals its neighbour start"),
+    ([1, 3], "goal = 3 equals its neighbour waypoints\\[1\\]"), ([1, 2] * 501, "1002 waypoints; a scenario takes at most 1000"),
+])
+def test_bad_waypoints_are_refused(bad, match):
+    from terrainnav.errors import InvalidScenarioError
+
+    g = Graph.from_edges(4, [[0, 1], [1, 2], [2, 3]], [1.0, 1.0, 1.0])
+    s = Scenario(g, Visibility.incident_only(g), 0, 3)
+    with pytest.raises(InvalidScenarioError, match=match):
+        s.with_waypoints(bad) if isinstance(bad, list) else Scenario(g, s.visibility, 0, 3, waypoints=bad)
+    assert Scenario(g, s.visibility, 0, 3, waypoints=None).waypoints == ()
+    assert s.with_waypoints(np.array([1, 2, 1])).waypoints == (1, 2, 1)
+
+
+def test_a_waypoint_on_a_nodata_cell_is_refused():
+    from terrainnav.errors import InvalidScenarioError
+
+    t = Terrain.from_array(np.arange(6.0).reshape(2, 3))
+    g = grid_graph(t, 4)
+    hole = Terrain.from_array(np.where(np.arange(6).reshape(2, 3) == 4, np.nan, np.arange(6.0).reshape(2, 3)))
+    with pytest.raises(InvalidScenarioError, match=r"waypoints\[0\] = node 4 lies on an invalid \(nodata\) cell"):
+        Scenario(g, Visibility.incident_only(g), 0, 5, terrain=hole, waypoints=(4,))

@@ -289,10 +289,13 @@ def _parse_value(text):
 def make_agent(spec: str, scenario=None) -> Agent:
     """An agent from its command-line name.
 
-    ``"sp"`` (``"sp:ties=random"``: random tie-breaks); ``"lambda=L"`` (a :class:`RewardAgent`, options after colons:
-    ``"lambda=3:preset=code:n=8"``); ``"rpp"`` (RPP given the scenario's
-    prior, options after colons: ``"rpp:score=product"``).  The agent's
-    ``name`` is ``spec`` exactly.
+    ``"sp"`` (``"sp:ties=random"``: random tie-breaks); ``"lambda=L"`` (a
+    :class:`RewardAgent`, options after colons: ``"lambda=3:preset=code:n=8"``,
+    ``"lambda=3:ties=random"``); ``"rpp"`` (RPP given the scenario's prior,
+    options after colons: ``"rpp:score=product"``); ``"hop"`` and ``"oro"``
+    (hindsight optimisation and optimistic rollout, given the prior:
+    ``"hop:k=32"``, ``"oro:k=16:tries=400"``).  The agent's ``name`` is
+    ``spec`` exactly.
 
     >>> make_agent("lambda=3:n=2").name, make_agent("lambda=3:n=2").n
     ('lambda=3:n=2', 2)
@@ -332,8 +335,18 @@ def make_agent(spec: str, scenario=None) -> Agent:
             agent = RPPAgent(scenario.probabilities, **opts)
         except TypeError as err:
             raise InvalidParameterError(f"agent {spec!r}: {err}") from None
+    elif key in ("hop", "oro"):
+        from .hindsight import HOPAgent  # lazy: the sampling baselines
+        from .rollout import OROAgent
+
+        if scenario is None:
+            raise InvalidParameterError(f"agent {key!r} needs the scenario (its prior is the obstacle probabilities)")
+        try:
+            agent = (HOPAgent if key == "hop" else OROAgent)(scenario.probabilities, **opts)
+        except TypeError as err:
+            raise InvalidParameterError(f"agent {spec!r}: {err}") from None
     else:
-        raise InvalidParameterError(f"unknown agent {spec!r}; use sp, lambda=L (e.g. lambda=3) or rpp")
+        raise InvalidParameterError(f"unknown agent {spec!r}; use sp, lambda=L (e.g. lambda=3), rpp, hop or oro")
     agent.name = spec
     return agent
 

@@ -19,7 +19,7 @@ from .options import memory_limit_opt, TRIALS, OneLineCommand, handle_errors, jo
 @click.command("simulate", cls=OneLineCommand)
 @click.argument("scenario_file", metavar="SCENARIO.json", type=click.Path(dir_okay=False))
 @click.option("--agents", default="sp,lambda=3", show_default=True,
-              help="Comma-separated agents: sp, lambda=L (options after colons, e.g. lambda=3:preset=code), rpp; "
+              help="Comma-separated agents: sp, lambda=L (options after colons, e.g. lambda=3:preset=code), rpp, optimal; "
                    "lambda=auto tunes L first (terrainnav.tuning).")
 @click.option("--trials", type=TRIALS, help="Number of trials (default: all --realizations).")
 @seed_opt

@@ -294,8 +294,9 @@ def make_agent(spec: str, scenario=None) -> Agent:
     ``"lambda=3:ties=random"``); ``"rpp"`` (RPP given the scenario's prior,
     options after colons: ``"rpp:score=product"``); ``"hop"`` and ``"oro"``
     (hindsight optimisation and optimistic rollout, given the prior:
-    ``"hop:k=32"``, ``"oro:k=16:tries=400"``).  The agent's ``name`` is
-    ``spec`` exactly.
+    ``"hop:k=32"``, ``"oro:k=16:tries=400"``); ``"optimal"`` (the
+    Bayes-optimal policy, ``"optimal:max_states=N"``).  The agent's ``name``
+    is ``spec`` exactly.
 
     >>> make_agent("lambda=3:n=2").name, make_agent("lambda=3:n=2").n
     ('lambda=3:n=2', 2)
@@ -345,8 +346,17 @@ def make_agent(spec: str, scenario=None) -> Agent:
             agent = (HOPAgent if key == "hop" else OROAgent)(scenario.probabilities, **opts)
         except TypeError as err:
             raise InvalidParameterError(f"agent {spec!r}: {err}") from None
+    elif key == "optimal":
+        from .optimal import OptimalAgent  # lazy: the policy table is heavy
+
+        if scenario is None:
+            raise InvalidParameterError("agent 'optimal' needs the scenario (its prior is the obstacle probabilities)")
+        try:
+            agent = OptimalAgent(scenario, **opts)
+        except TypeError as err:
+            raise InvalidParameterError(f"agent {spec!r}: {err}") from None
     else:
-        raise InvalidParameterError(f"unknown agent {spec!r}; use sp, lambda=L (e.g. lambda=3), rpp, hop or oro")
+        raise InvalidParameterError(f"unknown agent {spec!r}; use sp, lambda=L (e.g. lambda=3), rpp, hop, oro or optimal")
     agent.name = spec
     return agent
 

@@ -78,7 +78,8 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         The intended route (drawn dashed).  With a ``mission`` the first intended
         route of the mission is used when ``plan`` is None.
     mission : Mission, optional
-        A flown mission: its walked route is drawn solid and each replan point marked.
+        A flown mission: its walked route is drawn solid and each replan point marked (on a tour,
+        not the plans made on reaching a waypoint: the waypoint marks those).
     lam : float, optional
         The agent's λ, for the caption ("n/a" when not given).
     ax : matplotlib Axes, optional
@@ -220,9 +221,14 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         pts.extend(zip(x, y))
 
     labels = []
+    if waypoint_steps is None and walked is not None and len(walked):
+        waypoint_steps = getattr(mission, "waypoint_steps", None)
+    leg_starts = set(int(k) for k in waypoint_steps or ()) if walked is not None else set()
     replan_nodes = []
     if walked is not None:
         for step, path in intended_list[1:]:
+            if int(step) in leg_starts:
+                continue  # the first plan of a leg, drawn as its waypoint
             p = _path_of(path)
             node = int(p[0]) if p is not None and len(p) else int(walked[min(int(step), len(walked) - 1)])
             replan_nodes.append(node)
@@ -241,8 +247,6 @@ def plot_mission(scenario_or_map, *, plan=None, mission=None, lam=None, ax=None,
         handles.append(Patch(facecolor=c, alpha=0.6, edgecolor="black",
                              label=f"V{i + 1} (step {step}): sees {len(edges)} new edges{extra}"))
         labels.append((f"V{i + 1}", (x, y), "black"))
-    if waypoint_steps is None and walked is not None and len(walked):
-        waypoint_steps = getattr(mission, "waypoint_steps", None)
     if waypoints:
         if max(waypoints) >= graph.n_nodes or min(waypoints) < 0:
             raise NodeNotFound(f"waypoints name a node outside 0..{graph.n_nodes - 1}")

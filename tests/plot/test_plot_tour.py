@@ -75,3 +75,13 @@ def test_field_scale_tour_preview_is_legible(scen, tmp_path):
     assert all(frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0 and b.y1 <= frame.y1 for b in boxes)
     assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
     assert np.isfinite([b.width for b in boxes]).all()
+
+
+def test_the_first_plan_of_each_leg_is_not_drawn_as_a_replan(scen):
+    s, path = tour(scen)
+    ms = SimpleNamespace(agent="lambda=3", path=path, intended=[(0, path), (4, path[4:]), (7, path[7:]),
+                                                                (11, path[11:]), (18, path[18:])],
+                         replans=4, cost=1.0, reached=True, steps=len(path) - 1, vantage_points=[],
+                         waypoints=s.waypoints, waypoint_steps=(4, 11, 18), blocked=())
+    ax = plot.plot_mission(s, plan=path, mission=ms, lam=3, vantage=0)
+    assert [t for t in labels(ax) if t.startswith("R")] == ["R1"]  # only the replan at step 7

@@ -33,7 +33,12 @@ class Route:
     ``gain``), ``obstacles``, ``mission`` (None, or the flown mission's
     blocked obstacles, outcome, cost, replans, steps, planning time, vantage
     points visited and path), then ``lambda_auto`` with ``lam="auto"`` and
-    ``outputs`` when files were written.
+    ``outputs`` when files were written.  On a tour, ``route`` is the
+    intended tour (legs joined), ``cost``, ``obs_reward``, ``reward`` and
+    ``candidates`` are summed over its legs, ``shortest_cost`` is the
+    unblocked shortest tour, ``vantage_points`` is empty (the utility changes
+    from leg to leg) and ``order``, ``waypoints`` and ``legs``
+    (:func:`terrainnav.route_tour.tour_report`) follow the figures.
 
     The route in figures (:mod:`terrainnav.route_stats`): ``intended`` and
     ``walked`` (node ids; ``walked`` None unless flown) and ``walked_rc``;
@@ -98,7 +103,6 @@ def plan_route(source, *, lam=3.0, truth_seed=None, seed=0, agent_options=None, 
     from .mission import run_mission
     from .planning.agents import RewardAgent
     from .planning.base import Knowledge
-    from .planning.sampling import shortest_path
     from .route_files import check_route_outputs, write_route_outputs
     from .sources import mission_scenario
 
@@ -116,16 +120,18 @@ def plan_route(source, *, lam=3.0, truth_seed=None, seed=0, agent_options=None, 
     agent = RewardAgent(lam, **agent_options)
     if truth_seed is not None and scenario.n_obstacles == 0:
         raise InvalidParameterError("--truth-seed needs obstacles (--obstacles, --auto-obstacles or a scenario)")
-    sp_path, sp_cost = shortest_path(g, scenario.start, scenario.goal)
-    if sp_path is None:
-        raise GoalUnreachable(f"goal node {scenario.goal} cannot be reached from start node {scenario.start} "
-                              f"on this map")
+    sp_legs = _shortest_legs(scenario)
+    sp_cost = float(sum(sp_legs))
     t0 = time.perf_counter()
+    tour = None
     with phase("sampling path trees and choosing the route", progress):
-        agent.begin(scenario, np.random.default_rng(seed))
-        k = Knowledge(scenario, scenario.start, np.ones(g.n_edges, bool), np.zeros(g.n_edges, bool), 0,
-                      [scenario.start])
-        plan = agent.plan(k)
+        if scenario.waypoints:
+            tour, plan = _plan_tour(scenario, agent, seed)
+        else:
+            agent.begin(scenario, np.random.default_rng(seed))
+            k = Knowledge(scenario, scenario.start, np.ones(g.n_edges, bool), np.zeros(g.n_edges, bool), 0,
+                          [scenario.start])
+            plan = agent.plan(k)
         plan_ms = (time.perf_counter() - t0) * 1e3
         report = _report(scenario, agent, plan, sp_cost)
     mission = None
@@ -141,6 +147,10 @@ def plan_route(source, *, lam=3.0, truth_seed=None, seed=0, agent_options=None, 
             "path": [_where(g, v) for v in mission.path.tolist()],
         }
     report.update(_figures(scenario, plan, mission, plan_ms))
+    if scenario.waypoints:
+        from .route_tour import tour_report
+
+        report.update(tour_report(scenario, plan, tour, mission, sp_legs))
     if tuned is not None:
         d = tuned.to_dict()
         report["lambda_auto"] = {"chosen_lambda": lam, "reason": tuned.reason, "message": note,
@@ -150,6 +160,44 @@ def plan_route(source, *, lam=3.0, truth_seed=None, seed=0, agent_options=None, 
         written = tuple(write_route_outputs(scenario, plan, mission, lam, **outputs))
         report["outputs"] = [str(w) for w in written]
     return Route(scenario, lam, plan, mission, tuned, note, written, report)
+
+
+def _shortest_legs(scenario) -> list:
+    """The unblocked shortest cost of each leg (one leg without waypoints); GoalUnreachable names a stop cut off."""
+    from .legs import stop_names
+    from .planning.sampling import shortest_path
+
+    stops = (scenario.start, *scenario.waypoints, scenario.goal)
+    if not scenario.waypoints:
+        path, cost = shortest_path(scenario.graph, scenario.start, scenario.goal)
+        if path is None:
+            raise GoalUnreachable(f"goal node {scenario.goal} cannot be reached from start node {scenario.start} "
+                                  f"on this map")
+        return [cost]
+    names = stop_names(len(scenario.waypoints))
+    out = []
+    for k, (a, b) in enumerate(zip(stops, stops[1:])):
+        path, cost = shortest_path(scenario.graph, a, b)
+        if path is None:
+            raise GoalUnreachable(f"{names[k + 1]} (node {b}) cannot be reached from {names[k]} (node {a}) "
+                                  f"on this map, even with nothing blocked")
+        out.append(cost)
+    return out
+
+
+def _plan_tour(scenario, agent, seed):
+    """The intended tour (:func:`terrainnav.tour.plan_tour`) and one Plan of it all: path, cost,
+    observation reward and reward summed over the legs."""
+    from .planning.base import Plan
+    from .tour import plan_tour
+
+    tour = plan_tour(scenario, agent, np.random.default_rng(seed))
+    legs = list(tour.legs)
+    obs = float(sum(leg.obs_reward for leg in legs))
+    reward = float(sum(leg.reward for leg in legs))
+    cands = [leg.info.get("candidates") for leg in legs]
+    info = {"candidates": None if any(c is None for c in cands) else int(sum(cands)), "legs": len(legs)}
+    return tour, Plan(np.asarray(tour.path, dtype=np.int64), float(tour.cost), obs, reward, info)
 
 
 def _report(scenario, agent, plan, sp_cost) -> dict:
@@ -167,7 +215,9 @@ def _report(scenario, agent, plan, sp_cost) -> dict:
         "shortest_cost": sp_cost,
         "detour": plan.cost - sp_cost,
         "candidates": plan.info.get("candidates"),
-        "vantage_points": route_gains(g, scenario.visibility, plan.path, agent.utility, TOP_VANTAGE),
+        # a tour's utility changes from leg to leg, so one list of gains over it would mislead
+        "vantage_points": [] if scenario.waypoints else route_gains(g, scenario.visibility, plan.path,
+                                                                    agent.utility, TOP_VANTAGE),
         "obstacles": scenario.n_obstacles,
         "mission": None,
     }
@@ -189,12 +239,9 @@ def _figures(scenario, plan, mission, plan_ms) -> dict:
     walked = None if mission is None else mission.path
     figs = {"intended": fig(plan.path), "walked": None if walked is None else fig(walked)}
     shown = figs["walked"] if walked is not None else figs["intended"]
-    out = {"waypoints": [_where(g, int(w)) for w in getattr(scenario, "waypoints", None) or ()]}
-    if not out["waypoints"]:
-        del out["waypoints"]
-    out.update({"intended": plan.path.tolist(), "walked": None if walked is None else walked.tolist(),
+    out = {"intended": plan.path.tolist(), "walked": None if walked is None else walked.tolist(),
            "walked_rc": None if walked is None or g.node_rc is None else g.node_rc[walked].tolist(),
-           "figures": figs})
+           "figures": figs}
     out["plan_cost"] = plan.cost
     out["cost"] = plan.cost if mission is None else mission.cost
     for key in FIGURES:
@@ -225,9 +272,11 @@ def _fmt_figures(f, cost=None) -> str:
 def format_route(rep: dict, verbose: bool = False) -> str:
     """The text of a :class:`Route` report (what ``terrainnav plan`` prints).
 
-    A summary: the intended route's figures (length, climb, steepest step,
-    Tobler time, cost), its reward, its vantage points numbered as in the
-    preview, and the mission's outcome and walked route when flown.
+    A summary: on a tour, its stops in visiting order with how the order was
+    chosen and each leg's cost; the intended route's figures (length, climb,
+    steepest step, Tobler time, cost), its reward, its vantage points
+    numbered as in the preview, and the mission's outcome and walked route
+    when flown.
     ``verbose`` adds every node of the routes and the observation gains.
     """
     from .costs import cost_unit
@@ -235,12 +284,15 @@ def format_route(rep: dict, verbose: bool = False) -> str:
 
     unit = rep.get("cost_unit") or cost_unit(rep.get("cost_model"))
     figs = rep.get("figures") or {}
+    from .route_tour import format_tour
+
     lines = [f"agent {rep['agent']}: start {_fmt_node(rep['start'])} -> goal {_fmt_node(rep['goal'])}"]
+    lines += format_tour(rep, unit)
     plan_cost = rep.get("plan_cost", rep["cost"])
     lines.append(f"intended route ({len(rep['route'])} nodes): {_fmt_figures(figs.get('intended'), plan_cost)}")
     if verbose:
         lines.append("  nodes: " + " ".join(_fmt_node(d) for d in rep["route"]))
-    lines.append(f"shortest path {format_cost(rep['shortest_cost'], unit)}, detour "
+    lines.append(f"shortest {'tour' if rep.get('waypoints') else 'path'} {format_cost(rep['shortest_cost'], unit)}, detour "
                  f"{'+' if rep['detour'] >= 0 else '-'}{format_cost(abs(rep['detour']), unit)}; observation reward "
                  f"{rep['obs_reward']:.4f}, reward {rep['reward']:.4f} ({rep['candidates']} candidate paths)")
     vps = rep.get("vantage") or []

@@ -1,19 +1,26 @@
 """Where a mission's scenario comes from: a scenario file, or a map with a start, a goal and obstacles.
 
 :func:`load_source` reads either kind of file; :func:`scenario_from_map` puts
-start, goal and obstacles (:mod:`terrainnav.obstacles`) on a map;
+start, waypoints, goal and obstacles (:mod:`terrainnav.obstacles`) on a map;
 :func:`mission_scenario` does both for the commands that take
-``MAP.npz|SCENARIO.json``.
+``MAP.npz|SCENARIO.json``; :func:`order_tour` puts a scenario's waypoints in
+the order asked for (``--order``) and records the choice.
 """
 
 from __future__ import annotations
 
+import math
 import zipfile
 from pathlib import Path
 
 from ._io import read_json
 from .errors import InvalidParameterError, InvalidScenarioError
 from .points import resolve_point
+
+#: What ``--order`` takes: the waypoints as given, the best order by expected
+#: tour cost on the prior (exact; refused above the exact solver's limit), or
+#: best by the 2-opt heuristic (any number of waypoints).
+ORDERS = ("given", "best", "best-2opt")
 
 
 def load_source(path):
@@ -30,7 +37,7 @@ def load_source(path):
 
 
 def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ovals=None, radii=None,
-                      terrain_ovals=False, p=0.5, seed=0, name="", map_file=None):
+                      terrain_ovals=False, p=0.5, seed=0, name="", map_file=None, via=(), order="given"):
     """A :class:`~terrainnav.scenario.Scenario` on the map ``m``.
 
     Parameters
@@ -61,6 +68,11 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
         With a :class:`~terrainnav.map.Map` ``m``: the file it was loaded
         from, to reference as a file ``m`` is (the caller vouches they hold the
         same map; it is hashed now).
+    via : sequence of str or int
+        Waypoints, visited in this order between start and goal: points as
+        ``start`` takes them (:func:`resolve_waypoints`).
+    order : {"given", "best", "best-2opt"}
+        The order to visit them in (:func:`order_tour`).
 
     With none of the three obstacle options the scenario has no obstacles.
     A map without visibility gets incident-only visibility (said on the
@@ -86,6 +98,7 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
     e = resolve_point(m, None, goal, point_mode, name="--goal")
     if s == e:
         raise InvalidScenarioError(f"--start and --goal name the same node ({s})")
+    wps = resolve_waypoints(m, None, s, e, via, point_mode, order)
     vis = scenario_visibility(m, need=terrain_ovals)
     obs, meta = [], {"source": "terrainnav scenario"}
     if polygons is not None:
@@ -110,7 +123,80 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
         meta = {"obstacles": "terrain ovals", "p": float(p)}
     if isinstance(m.meta.get("cost"), str):  # the unit of the costs, for route figures
         meta["cost"] = m.meta["cost"]
-    return Scenario(g, vis, s, e, tuple(obs), t, name, meta, map_ref=ref)
+    return order_tour(Scenario(g, vis, s, e, tuple(obs), t, name, meta, waypoints=wps, map_ref=ref), order)
+
+
+def resolve_waypoints(map_or_terrain, graph, start, goal, via, point_mode="rowcol", order="given") -> tuple:
+    """The node ids of the points ``via`` (each read as :func:`terrainnav.points.resolve_point`
+    reads ``--via``), checked as stops of a tour from node ``start`` to node ``goal``.
+
+    Raises
+    ------
+    NodeNotFound
+        A point is off the map or on a cell without data.
+    InvalidScenarioError
+        A waypoint names the same node as the stop before or after it; with
+        ``order`` other than ``"given"``, a waypoint names the start, the goal
+        or another waypoint (a best order would just skip it).
+    """
+    texts = list(via or ())
+    nodes = [resolve_point(map_or_terrain, graph, t, point_mode, name="--via") for t in texts]
+    names = ["--start", *(f"--via {t!r}" for t in texts), "--goal"]
+    stops = [int(start), *nodes, int(goal)]
+    if order != "given":
+        for i, v in enumerate(nodes):
+            same = [k for k in range(len(stops)) if stops[k] == v and k != i + 1]
+            if same:
+                raise InvalidScenarioError(f"--order {order}: {names[i + 1]} names the same node as "
+                                           f"{names[same[0]]} (node {v}); give each stop once")
+    for k in range(1, len(stops)):
+        if stops[k] == stops[k - 1]:
+            raise InvalidScenarioError(f"{names[k]} names the same node as {names[k - 1]} (node {stops[k]}); "
+                                       f"a waypoint must differ from the stops before and after it")
+    return tuple(nodes)
+
+
+def order_tour(scenario, order="given"):
+    """``scenario`` with its waypoints in the order ``order`` asks for (one of :data:`ORDERS`).
+
+    ``"best"`` orders them by expected tour cost on the prior
+    (:func:`terrainnav.planning.order.order_waypoints`, exact up to
+    ``MAX_EXACT_WAYPOINTS``, refused above); ``"best-2opt"`` is the same up
+    to that many and its 2-opt heuristic above.  The choice is recorded in
+    ``meta["order"]`` (``method``, ``exact``, ``expected_cost`` of the order
+    chosen, the ``worlds`` averaged and whether they were ``enumerated``, and
+    the ``given`` order), so a saved scenario keeps it.  A scenario without
+    waypoints, or with a recorded order and ``order="given"``, is returned as is.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``order`` is not one of :data:`ORDERS`, or ``"best"`` is asked for
+        more waypoints than the exact solver takes.
+    """
+    from dataclasses import replace
+
+    if order not in ORDERS:
+        raise InvalidParameterError(f"--order {order!r}: choose one of {', '.join(ORDERS)}")
+    if not scenario.waypoints:
+        return scenario
+    if order == "given" and isinstance(scenario.meta.get("order"), dict):
+        return scenario  # flown as saved: the record of how its order was chosen stays
+    from .planning.order import MAX_EXACT_WAYPOINTS, order_waypoints
+
+    method, _, heuristic = order.partition("-")
+    if method == "best" and not heuristic and len(scenario.waypoints) > MAX_EXACT_WAYPOINTS:
+        raise InvalidParameterError(f"--order best: {len(scenario.waypoints)} waypoints are more than the exact "
+                                    f"solver takes ({MAX_EXACT_WAYPOINTS}); use --order best-2opt for a heuristic "
+                                    f"order, or --order given")
+    chosen = order_waypoints(scenario, method, heuristic=heuristic or None)
+    cost = float(chosen.expected_cost)
+    meta = {**scenario.meta, "order": {"method": order, "exact": bool(chosen.exact),
+                                       "expected_cost": cost if math.isfinite(cost) else None,
+                                       "worlds": int(chosen.worlds), "enumerated": bool(chosen.enumerated),
+                                       "given": list(scenario.waypoints)}}
+    out = scenario.with_waypoints(chosen.order) if tuple(chosen.order) != scenario.waypoints else scenario
+    return replace(out, meta=meta)
 
 
 def _map_ref(path):
@@ -129,7 +215,7 @@ def _map_ref(path):
 
 def mission_scenario(source, *, start=None, goal=None, point_mode="rowcol", polygons=None, ovals=None,
                      radii=None, terrain_ovals=False, p=0.5, seed=0, name=None, scenario_points=True,
-                     default_points=None):
+                     default_points=None, via=None, order="given"):
     """The scenario a command runs on, from ``MAP.npz|SCENARIO.json`` and its options.
 
     ``source`` is a path, a :class:`~terrainnav.map.Map` or a
@@ -138,7 +224,10 @@ def mission_scenario(source, *, start=None, goal=None, point_mode="rowcol", poly
     the file's stem); ``start`` and ``goal`` are needed unless
     ``default_points`` gives them.  A scenario brings its own obstacles, so
     obstacle options are refused; ``start`` / ``goal`` replace its own when
-    ``scenario_points`` allows it, else they are refused too.
+    ``scenario_points`` allows it, else they are refused too.  ``via``
+    (waypoints, see :func:`scenario_from_map`) replaces a scenario's own
+    waypoints the same way; ``order`` (:func:`order_tour`) orders whichever
+    waypoints the scenario ends up with.
     """
     from dataclasses import replace
 
@@ -156,14 +245,53 @@ def mission_scenario(source, *, start=None, goal=None, point_mode="rowcol", poly
         if name is None:
             name = Path(source).stem if where else ""
         return scenario_from_map(src, start, goal, point_mode=point_mode, polygons=polygons, ovals=ovals,
-                                 radii=radii, terrain_ovals=terrain_ovals, p=p, seed=seed, name=name)
+                                 radii=radii, terrain_ovals=terrain_ovals, p=p, seed=seed, name=name,
+                                 via=via or (), order=order)
     if polygons is not None or ovals is not None:
         raise InvalidParameterError(f"{where}a scenario brings its own obstacles; "
                                     f"--obstacles/--auto-obstacles apply to a MAP.npz")
-    if start is None and goal is None:
-        return src
+    if start is None and goal is None and not via:
+        return order_tour(src, order)
     if not scenario_points:
-        raise InvalidParameterError(f"{where}a scenario has its own start and goal; --start/--goal apply to a MAP.npz")
+        raise InvalidParameterError(f"{where}a scenario has its own start, goal and waypoints; "
+                                    f"--start/--goal/--via apply to a MAP.npz")
     s = src.start if start is None else resolve_point(src.terrain, src.graph, start, point_mode, name="--start")
     e = src.goal if goal is None else resolve_point(src.terrain, src.graph, goal, point_mode, name="--goal")
-    return replace(src, start=s, goal=e)
+    if s == e:
+        raise InvalidScenarioError(f"--start and --goal name the same node ({s})")
+    if via:
+        wps = resolve_waypoints(src.terrain, src.graph, s, e, via, point_mode, order)
+    else:
+        wps = src.waypoints
+        resolve_waypoints(src.terrain, src.graph, s, e, [f"node:{w}" for w in wps], "rowcol", order)
+    meta = {k: v for k, v in src.meta.items() if k != "order"}
+    return order_tour(replace(src, start=s, goal=e, waypoints=wps, meta=meta), order)
+
+
+def tour_line(scenario) -> str:
+    """One line saying a scenario's waypoints in visiting order and how that order was chosen
+    ('' without waypoints): what ``scenario`` and ``plan`` print."""
+    if not scenario.waypoints:
+        return ""
+    rc = scenario.graph.node_rc
+
+    def where(v):
+        return f"node {v}" if rc is None else f"({rc[v, 0]},{rc[v, 1]})"
+
+    text = "waypoints in visiting order: " + ", ".join(f"W{i + 1} {where(v)}" for i, v in enumerate(scenario.waypoints))
+    o = scenario.meta.get("order") if isinstance(scenario.meta, dict) else None
+    if isinstance(o, dict):
+        how = {"given": "as given", "best": "best", "best-2opt": "best by 2-opt"}.get(o.get("method"), o.get("method"))
+        if o.get("method") != "given":
+            how += " (exact)" if o.get("exact") else " (heuristic)"
+        text += f"; order {how}"
+        if o.get("expected_cost") is not None:
+            from .costs import cost_unit
+            from .route_stats import format_cost, scenario_cost_model
+
+            unit = cost_unit(scenario_cost_model(scenario))
+            text += f", expected tour cost {format_cost(o['expected_cost'], unit)} on the prior"
+        given = [int(v) for v in o.get("given") or ()]
+        if given and tuple(given) != scenario.waypoints:
+            text += "; --via order was " + ", ".join(where(v) for v in given)
+    return text

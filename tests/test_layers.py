@@ -110,6 +110,7 @@ LAYERS = (
     ("stage functions", ()),
     ("reports", ("terrainnav.plot", "terrainnav.export", "terrainnav.gpx")),
     ("command jobs", ("terrainnav.pipeline", "terrainnav.sources", "terrainnav.route", "terrainnav.route_files",
+                      "terrainnav.route_tour",
                       "terrainnav.summary", "terrainnav.layers", "terrainnav.simulate_files", "terrainnav.tuning_files",
                       "terrainnav.experiments")),
     ("cli", ("terrainnav.cli",)),

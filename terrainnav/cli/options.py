@@ -260,6 +260,24 @@ def goal_opt(required=True):
     return click.option("--goal", required=required, metavar="POINT", help=f"Goal point: {POINT_HELP}.")
 
 
+def via_opt(fn):
+    """``--via POINT``, repeatable: waypoints visited in order between start and goal."""
+    return click.option("--via", "via", multiple=True, metavar="POINT",
+                        help=f"A waypoint, visited between start and goal; repeat for several, in visiting "
+                             f"order. Same forms as --start: {POINT_HELP}.")(fn)
+
+
+def order_opt(fn):
+    """``--order given|best|best-2opt``: the order the waypoints are visited in."""
+    from ..planning.order import MAX_EXACT_WAYPOINTS
+    from ..sources import ORDERS
+
+    return click.option("--order", type=click.Choice(ORDERS), default="given", show_default=True,
+                        help=f"Visit the waypoints as given, or in the order of least expected tour cost on the "
+                             f"blockage prior: best (exact, up to {MAX_EXACT_WAYPOINTS} waypoints) or best-2opt "
+                             f"(exact up to {MAX_EXACT_WAYPOINTS}, the 2-opt heuristic above).")(fn)
+
+
 # -- "does this map reward looking?" for info / preview ------------------------------
 _LOOK = ("looking", "looking_start", "looking_goal", "looking_point_mode", "looking_p", "looking_trials",
          "looking_budget", "looking_tune", "looking_seed")

@@ -8,6 +8,11 @@ obstacles (``--obstacles``/``--auto-obstacles`` on a map, or a scenario's own)
 and ``--truth-seed S`` it draws the true blockages from the obstacle
 probabilities with seed ``S``, flies the mission and prints the realised cost,
 the replans and the vantage points visited.
+
+``--via POINT`` (repeatable) plans a tour through waypoints, in the order
+given or, with ``--order best``, in the order of least expected tour cost;
+the report lists the order, each leg's cost and the step at which each
+waypoint was reached (``docs/waypoints.md``).
 """
 
 from __future__ import annotations
@@ -17,13 +22,15 @@ import json
 import click
 
 from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, Numbers, OneLineCommand, goal_opt, handle_errors, json_opt, \
-    point_mode_options, seed_opt, start_opt
+    point_mode_options, seed_opt, start_opt, via_opt, order_opt
 
 
 @click.command("plan", cls=OneLineCommand)
 @click.argument("source", metavar="MAP.npz|SCENARIO.json", type=click.Path(dir_okay=False))
 @start_opt(required=False)
 @goal_opt(required=False)
+@via_opt
+@order_opt
 @point_mode_options
 @click.option("--lambda", "lam", type=LambdaOrAuto(), default=3.0, show_default=True,
               help="Weight of the observation reward (0 = shortest path); 'auto' tunes it first "
@@ -51,7 +58,8 @@ from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, 
 @click.option("--geojson", type=click.Path(dir_okay=False), metavar="FILE",
               help="Write the route (walked if flown, else intended) as GeoJSON, WGS 84 lon/lat.")
 @click.option("--gpx", type=click.Path(dir_okay=False), metavar="FILE",
-              help="Write the route as a GPX 1.1 track with start, goal and vantage waypoints.")
+              help="Write the route as a GPX 1.1 track (a segment per leg of a tour) with start, goal, --via and "
+                   "vantage waypoints.")
 @click.option("--kml", type=click.Path(dir_okay=False), metavar="FILE",
               help="Write the route, its waypoints, the obstacles and the vantage viewsheds as KML for Google Earth.")
 @click.option("--verbose", is_flag=True, help="Also print every node of the routes and the observation gains.")
@@ -59,13 +67,13 @@ from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, 
 @json_opt
 @memory_limit_opt
 @handle_errors
-def command(source, start, goal, point_mode, lam, obstacles, auto, radii, p, truth_seed, n, r, m, progress, preset,
-            max_paths, seed, as_json, verbose=False, preview=None, geojson=None, gpx=None, kml=None):
+def command(source, start, goal, via, order, point_mode, lam, obstacles, auto, radii, p, truth_seed, n, r, m, progress,
+            preset, max_paths, seed, as_json, verbose=False, preview=None, geojson=None, gpx=None, kml=None):
     """Plan a route that trades walking for views; optionally fly it on drawn blockages."""
     from ..route import format_route, plan_route
 
-    res = plan_route(source, start=start, goal=goal, point_mode=point_mode or "rowcol", polygons=obstacles,
-                     ovals=auto, radii=radii, p=p, name="", lam=lam, truth_seed=truth_seed, seed=seed,
+    res = plan_route(source, start=start, goal=goal, via=via, order=order, point_mode=point_mode or "rowcol",
+                     polygons=obstacles, ovals=auto, radii=radii, p=p, name="", lam=lam, truth_seed=truth_seed, seed=seed,
                      agent_options=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths),
                      preview=preview, geojson=geojson, gpx=gpx, kml=kml, progress=progress)
     if as_json:

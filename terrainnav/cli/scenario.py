@@ -1,4 +1,4 @@
-"""``terrainnav scenario MAP.npz --start … --goal … (--obstacles F.geojson | --auto-obstacles K) --p P -o S.json``.
+"""``terrainnav scenario MAP.npz --start … [--via …] --goal … (--obstacles F.geojson | --auto-obstacles K) --p P -o S.json``.
 
 Obstacles come from
 
@@ -13,6 +13,12 @@ Obstacles come from
   radii ``--radii A,B`` cells (default 5,3 scaled by the grid size / 64), as
   the paper's natural-terrain experiment places ovals on the shortest path.
 
+``--via POINT`` (repeatable) adds waypoints, visited in that order between
+start and goal; ``--order best`` (or ``best-2opt``) reorders them by expected
+tour cost on the blockage prior.  The order is printed and saved (the
+``waypoints`` list, and how it was chosen in ``meta.order``); see
+``docs/waypoints.md``.
+
 The scenario file (version 2, ``docs/formats.md``) references ``MAP.npz`` by
 path (relative when the map lies in the scenario's folder or below) and the
 sha256 of its bytes, and holds only start, goal, waypoints and obstacles; the
@@ -26,13 +32,15 @@ from pathlib import Path
 
 import click
 
-from .options import memory_limit_opt, PROBABILITY, CLIError, Numbers, OneLineCommand, goal_opt, handle_errors, output_opt, point_mode_options, start_opt
+from .options import memory_limit_opt, PROBABILITY, CLIError, Numbers, OneLineCommand, goal_opt, handle_errors, output_opt, point_mode_options, start_opt, via_opt, order_opt
 
 
 @click.command("scenario", cls=OneLineCommand)
 @click.argument("map_file", metavar="MAP.npz", type=click.Path(dir_okay=False))
 @start_opt()
 @goal_opt()
+@via_opt
+@order_opt
 @point_mode_options
 @click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each.")
 @click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000), help="K ovals along the shortest path.")
@@ -44,21 +52,23 @@ from .options import memory_limit_opt, PROBABILITY, CLIError, Numbers, OneLineCo
 @output_opt(help="Scenario JSON to write.")
 @memory_limit_opt
 @handle_errors
-def command(map_file, start, goal, point_mode, obstacles, auto, radii, p, name, output):
-    """Make a scenario JSON from a map: start, goal and uncertain obstacles.
+def command(map_file, start, goal, via, order, point_mode, obstacles, auto, radii, p, name, output):
+    """Make a scenario JSON from a map: start, waypoints, goal and uncertain obstacles.
 
     The file references MAP.npz (path and sha256): move the two together."""
     from ..scenario import check_scenario_path
-    from ..sources import scenario_from_map
+    from ..sources import scenario_from_map, tour_line
 
     check_scenario_path(output)
     if obstacles is None and auto is None:
         raise CLIError("give --obstacles FILE.geojson or --auto-obstacles K")
     s = scenario_from_map(map_file, start, goal, point_mode=point_mode or "rowcol", polygons=obstacles,
-                          ovals=auto, radii=radii, p=p, name=name or Path(map_file).stem)
+                          ovals=auto, radii=radii, p=p, name=name or Path(map_file).stem, via=via, order=order)
     s.save(output)
     rc = s.graph.node_rc
     click.echo(f"wrote {output}: {s.graph.n_nodes} nodes, {s.graph.n_edges} edges, start node {s.start} "
                f"(row {rc[s.start, 0]}, col {rc[s.start, 1]}), goal node {s.goal} (row {rc[s.goal, 0]}, "
                f"col {rc[s.goal, 1]}), {s.n_obstacles} obstacles "
                f"({', '.join(str(len(o.edges)) for o in s.obstacles)} edges), p = {p:g}")
+    if s.waypoints:
+        click.echo(tour_line(s))

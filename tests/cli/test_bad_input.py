@@ -15,6 +15,9 @@ import pytest
 
 from .clitools import assert_error, listing, run
 
+#: Thirteen waypoints on the 10 x 10 test map: one more than the exact order solver takes.
+MANY_VIA = [a for r in range(1, 8) for c in (1, 7) if (r, c) != (7, 7) for a in ("--via", f"{r},{c}")]
+
 #: command -> kind -> (arguments, what the error line must name).  ``{map}``, ``{scenario}``,
 #: ``{dem}`` are good inputs; ``{missing}`` a path that does not exist; ``{junk_npz}``,
 #: ``{junk_json}``, ``{junk_tif}`` files of garbage; ``{out}`` the output (a file or folder).
@@ -37,6 +40,14 @@ CASES = {
                        "--lambda"),
         "off-map point": (["{map}", "--start", "0,9", "--goal", "90,0", "--preview", "{out}.png",
                            "--geojson", "{out}.geojson"], "--goal '90,0'"),
+        "off-map waypoint": (["{map}", "--start", "0,9", "--goal", "9,0", "--via", "2,2", "--via", "0,99",
+                              "--gpx", "{out}.gpx"], "--via '0,99' (row 0, col 99) is off the map"),
+        "nodata waypoint": (["{map}", "--start", "0,9", "--goal", "9,0", "--via", "4,4", "--preview", "{out}.png"],
+                            "--via '4,4' (row 4, col 4) is a cell without data"),
+        "repeated waypoint": (["{map}", "--start", "0,9", "--goal", "9,0", "--via", "3,3", "--via", "3,3",
+                               "--kml", "{out}.kml"], "--via '3,3' names the same node as --via '3,3'"),
+        "too many waypoints": (["{map}", "--start", "0,9", "--goal", "9,0", *MANY_VIA, "--order", "best",
+                                "--gpx", "{out}.gpx"], "--order best: 13 waypoints"),
     },
     "preview": {
         "missing file": (["{missing}.npz", "-o", "{out}.png"], "{missing}.npz"),
@@ -59,6 +70,14 @@ CASES = {
                         "-o", "{out}.json"], "--radii"),
         "off-map point": (["{map}", "--start", "-1,9", "--goal", "9,0", "--auto-obstacles", "1",
                            "-o", "{out}.json"], "--start '-1,9'"),
+        "off-map waypoint": (["{map}", "--start", "top-right", "--goal", "bottom-left", "--lonlat", "--via", "10,10",
+                              "--auto-obstacles", "1", "-o", "{out}.json"], "--via '10,10'"),
+        "nodata waypoint": (["{map}", "--start", "0,9", "--goal", "9,0", "--via", "4,4", "--auto-obstacles", "1",
+                             "-o", "{out}.json"], "--via '4,4' (row 4, col 4) is a cell without data"),
+        "repeated waypoint": (["{map}", "--start", "0,9", "--goal", "9,0", "--via", "0,9", "--auto-obstacles", "1",
+                               "-o", "{out}.json"], "--via '0,9' names the same node as --start"),
+        "too many waypoints": (["{map}", "--start", "0,9", "--goal", "9,0", *MANY_VIA, "--order", "best",
+                                "--auto-obstacles", "1", "-o", "{out}.json"], "use --order best-2opt"),
     },
     "export-scenario": {
         "missing file": (["terrain", "--dem", "{missing}.tif", "-o", "{out}.json"], "{missing}.tif"),
@@ -121,5 +140,7 @@ def test_every_command_is_in_the_table():
 
     assert set(CASES) == set(COMMANDS)
     assert all(len(kinds) >= 3 for cmd, kinds in CASES.items() if cmd != "experiment")
-    assert np.all([k in ("missing file", "corrupt file", "bad number", "off-map point")
+    assert np.all([k in ("missing file", "corrupt file", "bad number", "off-map point", "off-map waypoint",
+                         "nodata waypoint", "repeated waypoint", "too many waypoints")
                    for kinds in CASES.values() for k in kinds])
+    assert len(MANY_VIA) == 26

@@ -358,3 +358,19 @@ def test_a_waypoint_on_a_nodata_cell_is_refused():
     hole = Terrain.from_array(np.where(np.arange(6).reshape(2, 3) == 4, np.nan, np.arange(6.0).reshape(2, 3)))
     with pytest.raises(InvalidScenarioError, match=r"waypoints\[0\] = node 4 lies on an invalid \(nodata\) cell"):
         Scenario(g, Visibility.incident_only(g), 0, 5, terrain=hole, waypoints=(4,))
+
+
+@pytest.mark.parametrize("spec", ["hop:k=8", "oro:k=4", "optimal"])
+def test_the_prior_agents_fly_tours_too(spec):
+    """The agents given the prior plan to ``Knowledge.target``: the tour invariants hold for them."""
+    flown = 0
+    for seed in range(12):
+        s = random_scenario(seed)
+        if not s.n_obstacles:
+            continue
+        real = tuple(range(0, s.n_obstacles, 2))
+        blocked = s.blocked_mask(real)
+        m = run_mission(s, real, make_agent(spec, s), np.random.default_rng(seed))
+        check_tour(s, m, blocked, oracle_legs(true_digraph(s.graph, blocked), s.stops))
+        flown += 1
+    assert flown >= 5

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import georef
+from . import georef, remote
+from ._dem_read import choose_overview, elevations, read_overview, square_crop
 from ._dem_checks import (_check_height_range, _check_size, _is_int, _window_bounds, check_ascii_grid,
                           check_band_dtype, check_elevations, check_read_size)
 from ._fields import check_transform
@@ -137,13 +138,16 @@ def _crs_string(crs) -> str | None:
 
 
 # -- public -------------------------------------------------------------------
-def load_dem(path, *, band=1, size=None, window=None, resampling="average", height_range=(0, 10)) -> Terrain:
+def load_dem(path, *, band=1, size=None, window=None, resampling="average", height_range=(0, 10),
+             overviews=True) -> Terrain:
     """Read band ``band`` of the raster at ``path`` as a :class:`Terrain`.
 
     Parameters
     ----------
     path : str or path-like
-        Any raster GDAL reads (GeoTIFF/COG, ``.asc``, ``.hgt``, ...).
+        Any raster GDAL reads (GeoTIFF/COG, ``.asc``, ``.hgt``, ...), or a URL
+        (``https://``, ``s3://``, ``gs://``, or a GDAL ``/vsi...`` path) read
+        by byte ranges (:mod:`terrainnav.remote`).
     band : int, default 1
         1-based band number.
     size : int or (int, int), optional
@@ -162,6 +166,12 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     height_range : (float, float) or None, default (0, 10)
         Normalise valid heights linearly onto this range (the paper's [0, 10]);
         ``None`` keeps metres.
+    overviews : bool, default True
+        With ``size``, read from the coarsest overview level of the band that
+        still has at least ``size`` cells over the (cropped) window, as GDAL's
+        ``-outsize`` does (:mod:`terrainnav._dem_read`); False reads full
+        resolution.  A raster without overviews is read at full resolution
+        either way.
 
     Returns
     -------
@@ -206,7 +216,8 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
     """
     where = str(path)
     try:
-        return _load_dem(path, where, band, size, window, resampling, height_range)
+        with remote.remote_env(path):
+            return _load_dem(path, where, band, size, window, resampling, height_range, overviews)
     except (InvalidDEMError, BudgetExceeded):
         raise
     except MemoryError as err:
@@ -216,15 +227,16 @@ def load_dem(path, *, band=1, size=None, window=None, resampling="average", heig
             from err
 
 
-def _load_dem(path, where, band, size, window, resampling, height_range) -> Terrain:
+def _load_dem(path, where, band, size, window, resampling, height_range, overviews) -> Terrain:
     shape_out, square = _check_size(size, where)
     if resampling not in RESAMPLING:
         raise InvalidDEMError(f"{where}: unknown resampling {resampling!r}; choose one of {RESAMPLING}")
     hr = _check_height_range(height_range, where)
     if not _is_int(band) or band < 1:
         raise InvalidDEMError(f"{where}: band must be an integer >= 1 (bands count from 1), got {band!r}")
-    p = Path(path)
-    if not where.startswith("/vsi"):
+    virtual = remote.is_virtual(path)
+    p = remote.gdal_path(path) if virtual else Path(path)
+    if not virtual:
         try:
             mode = p.stat().st_mode
         except OSError:
@@ -243,6 +255,9 @@ def _load_dem(path, where, band, size, window, resampling, height_range) -> Terr
         try:
             ds = rasterio.open(p)
         except (RasterioError, OSError) as err:
+            if remote.is_remote(path):
+                raise InvalidDEMError(f"{where}: cannot open the raster at this URL (no server, a missing file, "
+                                      f"refused access, or not a raster: {_one_line(err)[:160]})") from err
             raise InvalidDEMError(f"{where}: not a raster GDAL can read ({_one_line(err)[:160]})") from err
         except UnicodeDecodeError as err:  # rasterio decodes the CRS on open
             raise InvalidDEMError(f"{where}: the raster's CRS (or other metadata) is not valid UTF-8 text") from err
@@ -255,14 +270,20 @@ def _load_dem(path, where, band, size, window, resampling, height_range) -> Terr
             check_band_dtype(dtype, band, where)
             (r0, r1), (c0, c1) = _window_bounds(window, h_full, w_full, where)
             check_read_size(r1 - r0, c1 - c0, dtype, where)
-            if ds.driver == "AAIGrid" and not where.startswith("/vsi"):
+            if ds.driver == "AAIGrid" and not virtual:
                 check_ascii_grid(p, h_full, w_full, where)
-            win = Window.from_slices((r0, r1), (c0, c1))
-            try:
-                data = ds.read(band, window=win, masked=True)
-            except (RasterioError, OSError) as err:
-                raise InvalidDEMError(f"{where}: cannot read band {band}: the file is damaged or "
-                                      f"truncated ({_one_line(err)[:160]})") from err
+            ovr = None
+            if overviews and shape_out is not None:
+                ovr = choose_overview(p, ds, band, (r0, r1), (c0, c1), shape_out, square)
+            if ovr is not None:
+                elev, valid = read_overview(p, ds, band, ovr, shape_out, resampling, where)
+            else:
+                win = Window.from_slices((r0, r1), (c0, c1))
+                try:
+                    data = ds.read(band, window=win, masked=True)
+                except (RasterioError, OSError) as err:
+                    raise InvalidDEMError(f"{where}: cannot read band {band}: the file is damaged or "
+                                          f"truncated ({_one_line(err)[:160]})") from err
             try:
                 crs = _crs_string(ds.crs)
             except Exception as err:  # noqa: BLE001 - e.g. a CRS tag that is not UTF-8
@@ -277,13 +298,12 @@ def _load_dem(path, where, band, size, window, resampling, height_range) -> Terr
         except InvalidParameterError as err:
             raise InvalidDEMError(f"{where}: {err}") from None
 
-    elev = np.ma.getdata(data).astype(np.float64)
-    valid = ~np.ma.getmaskarray(data) & np.isfinite(elev)
-    if nodata is not None and math.isfinite(nodata):
-        valid &= elev != _nodata_as_stored(nodata, dtype)
-    elev[~valid] = np.nan
-    check_elevations(elev, valid, where, (r0, c0))
-    h, w = elev.shape
+    if ovr is None:
+        elev, valid = elevations(data, nodata, dtype)
+        check_elevations(elev, valid, where, (r0, c0))
+        h, w = elev.shape
+    else:
+        h, w = r1 - r0, c1 - c0
     if h * w < 2:
         raise InvalidDEMError(f"{where}: the raster{' window' if window is not None else ''} is {h}x{w}; "
                               f"a DEM needs at least 2 cells")
@@ -301,16 +321,21 @@ def _load_dem(path, where, band, size, window, resampling, height_range) -> Terr
             if n > side:
                 raise InvalidDEMError(f"{where}: size {n} is larger than the raster ({h}x{w}); "
                                       f"the largest is {side} (terrainnav never upsamples)")
-            cr0, cc0 = (h - side) // 2, (w - side) // 2
+            cr0, cc0, side = square_crop(h, w)
             if (h, w) != (side, side):
-                elev, valid = elev[cr0:cr0 + side, cc0:cc0 + side], valid[cr0:cr0 + side, cc0:cc0 + side]
+                if ovr is None:
+                    elev, valid = elev[cr0:cr0 + side, cc0:cc0 + side], valid[cr0:cr0 + side, cc0:cc0 + side]
                 steps.append(f"centre-cropped {h}x{w} to {side}x{side} (rows {cr0}:{cr0 + side} "
                              f"cols {cc0}:{cc0 + side})")
                 h = w = side
         elif shape_out[0] > h or shape_out[1] > w:
             raise InvalidDEMError(f"{where}: size {shape_out[0]}x{shape_out[1]} is larger than the raster "
                                   f"({h}x{w}) (terrainnav never upsamples)")
-        if shape_out != (h, w):
+        if ovr is not None:
+            oh, ow = ovr["shape"]
+            steps.append(f"resampled {h}x{w} to {shape_out[0]}x{shape_out[1]} ({resampling} of valid cells "
+                         f"of the {oh}x{ow} overview)")
+        elif shape_out != (h, w):
             fn = resample_average if resampling == "average" else resample_nearest
             elev, valid = fn(elev, valid, shape_out)
             steps.append(f"resampled {h}x{w} to {shape_out[0]}x{shape_out[1]} ({resampling} of valid cells)")
@@ -347,26 +372,11 @@ def _load_dem(path, where, band, size, window, resampling, height_range) -> Terr
     }
     if shape_out is not None and square:  # rows/cols of the (windowed) raster kept by the crop
         meta["crop"] = [[cr0, cr0 + h], [cc0, cc0 + w]]
+    if ovr is not None:
+        meta["overview"] = {"level": ovr["level"], "shape": list(ovr["shape"]), "window": ovr["window"]}
     return Terrain(heights=np.ascontiguousarray(heights), valid=np.ascontiguousarray(valid),
                    elevation=np.ascontiguousarray(elev), cell_size=cell, transform=transform, crs=crs,
                    height_range=hr, source=f"{where} ({', '.join(steps)})", meta=meta)
-
-
-def _nodata_as_stored(nodata, dtype) -> float:
-    """The nodata tag as the band's type stores it (float32 rounding included);
-    NaN (matching no cell) when that type cannot hold it.
-
-    >>> _nodata_as_stored(-9999, "uint8"), _nodata_as_stored(0.1, "float32") == float(np.float32(0.1))
-    (nan, True)
-    """
-    dt = np.dtype(dtype)
-    v = float(nodata)
-    if np.issubdtype(dt, np.integer):
-        info = np.iinfo(dt)
-        return v if v.is_integer() and info.min <= v <= info.max else math.nan
-    if np.issubdtype(dt, np.floating):
-        return float(np.asarray(v).astype(dt))
-    return v
 
 
 def _one_line(err) -> str:

@@ -27,8 +27,9 @@ import warnings
 
 import numpy as np
 
-from . import georef
+from . import georef, remote
 from .dem import load_dem
+from ._validation import short_repr
 from .errors import InvalidDEMError, InvalidParameterError
 
 #: How a bbox's CRS may be named besides a CRS string.
@@ -52,7 +53,7 @@ def check_bbox(bbox, where="--bbox"):
     except (TypeError, ValueError):
         vals = ()
     if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
-        raise InvalidParameterError(f"{where} must be four numbers W,S,E,N, got {bbox!r}")
+        raise InvalidParameterError(f"{where} must be four numbers W,S,E,N, got {short_repr(bbox)}")
     w, s, e, n = vals
     if not (w < e and s < n):
         raise InvalidParameterError(f"{where} {w:g},{s:g},{e:g},{n:g}: west must be below east and south below north")
@@ -146,9 +147,9 @@ def _source_info(path, band, where):
     from rasterio.errors import NotGeoreferencedWarning
 
     try:
-        with georef.quiet_gdal(), warnings.catch_warnings():
+        with remote.remote_env(path), georef.quiet_gdal(), warnings.catch_warnings():
             warnings.simplefilter("ignore", NotGeoreferencedWarning)
-            with rasterio.open(path) as ds:
+            with rasterio.open(remote.gdal_path(path)) as ds:
                 crs = None if ds.crs is None else (f"EPSG:{ds.crs.to_epsg()}" if ds.crs.to_epsg() else ds.crs.to_wkt())
                 return {"crs": crs, "transform": tuple(ds.transform)[:6], "shape": (ds.height, ds.width)}
     except Exception:  # noqa: BLE001 - load_dem gives the one-line reason for anything unreadable

@@ -147,3 +147,40 @@ def jacksboro_path():
     if not p.is_file():
         pytest.skip("data/jacksboro.tif is missing (run `make data`)")
     return p
+
+
+# -- remote DEMs: a tiled COG and a real HTTP server on loopback -----------------------
+@pytest.fixture(scope="session")
+def jacksboro_cog(tmp_path_factory):
+    """``data/jacksboro.tif`` as a cloud-optimised GeoTIFF: 64 x 64 tiles, overviews 2, 4, 8 (average)."""
+    from pathlib import Path
+
+    import rasterio
+    from rasterio.shutil import copy as raster_copy
+
+    src = Path(__file__).resolve().parent.parent / "data" / "jacksboro.tif"
+    if not src.is_file():
+        pytest.skip("data/jacksboro.tif is missing (run `make data`)")
+    out = tmp_path_factory.mktemp("cog") / "jacksboro_cog.tif"
+    with rasterio.Env(GDAL_PAM_ENABLED="NO"):
+        raster_copy(src, out, driver="COG", blocksize=64, overview_resampling="average", compress="deflate")
+    return out
+
+
+@pytest.fixture
+def loopback(tmp_path, monkeypatch, jacksboro_cog):
+    """A :class:`loopback.Loopback` server on 127.0.0.1 serving ``tmp_path/served`` (holding
+    ``jacksboro_cog.tif``), its API clipping that COG; GDAL and urllib reach nothing else
+    (:func:`loopback.isolated_gdal_env`, with the user cache in ``tmp_path/cache``)."""
+    import shutil
+
+    from loopback import Loopback, isolated_gdal_env
+
+    served = tmp_path / "served"
+    served.mkdir()
+    shutil.copyfile(jacksboro_cog, served / jacksboro_cog.name)
+    (tmp_path / "cache").mkdir()
+    server = Loopback(served, api_source=jacksboro_cog)
+    isolated_gdal_env(monkeypatch, server, tmp_path / "cache")
+    yield server
+    server.close()

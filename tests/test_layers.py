@@ -87,7 +87,8 @@ def test_kernels_import_only_numpy_numba_and_math():
 
 
 @pytest.mark.parametrize("package, homes", [
-    ("rasterio", {"terrainnav.dem", "terrainnav.georef", "terrainnav.regrid"}),
+    ("rasterio", {"terrainnav.dem", "terrainnav._dem_read", "terrainnav.georef", "terrainnav.regrid",
+                  "terrainnav.remote", "terrainnav.fetch", "terrainnav.dem_summary"}),
     ("click", None),                                   # only terrainnav.cli
     ("networkx", {"terrainnav.graph"}),
 ])
@@ -111,7 +112,8 @@ LAYERS = (
     ("reports", ("terrainnav.plot", "terrainnav.export", "terrainnav.gpx")),
     ("command jobs", ("terrainnav.pipeline", "terrainnav.sources", "terrainnav.route", "terrainnav.route_files",
                       "terrainnav.route_tour",
-                      "terrainnav.summary", "terrainnav.layers", "terrainnav.simulate_files", "terrainnav.tuning_files",
+                      "terrainnav.summary", "terrainnav.dem_summary", "terrainnav.layers", "terrainnav.simulate_files",
+                      "terrainnav.tuning_files",
                       "terrainnav.experiments")),
     ("cli", ("terrainnav.cli",)),
 )

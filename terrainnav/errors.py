@@ -49,3 +49,8 @@ class InvalidParameterError(TerrainNavError, ValueError):
     Library functions raise it for misuse by the caller; a plain ``ValueError``
     escaping the package is a bug, not bad input.
     """
+
+
+class DownloadError(TerrainNavError, OSError):
+    """A download that failed: a refused request, a server that is down or too slow,
+    a truncated body, or an answer that is not the raster asked for."""

@@ -20,6 +20,7 @@ from .options import usage_error
 # command name -> module under terrainnav.cli
 COMMANDS = {
     "build-graph": "build_graph",
+    "fetch-dem": "fetch_dem",
     "info": "info",
     "plan": "plan",
     "preview": "preview",

@@ -3,7 +3,7 @@
 Each command meets each kind of bad input it can take: a missing input file,
 a corrupt one, a bad number, and a point off the map.  A kind a command
 cannot take (``experiment`` reads no file, ``build-graph`` takes no point) is
-not in the table.
+not in the table; ``fetch-dem`` reads no file, so its "missing file" is a missing output folder.
 """
 
 from __future__ import annotations
@@ -26,6 +26,11 @@ CASES = {
         "missing file": (["{missing}.tif", "-o", "{out}.npz"], "{missing}.tif"),
         "corrupt file": (["{junk_tif}", "-o", "{out}.npz"], "{junk_tif}"),
         "bad number": (["{dem}", "-o", "{out}.npz", "--max-range", "nan"], "--max-range"),
+    },
+    "fetch-dem": {
+        "missing file": (["--bbox", "-84.3,36.5,-84.2,36.6", "-o", "{missing}/area.tif"], "{missing}"),
+        "bad number": (["--bbox", "-84.3,36.5,-84.2,36.6", "-o", "{out}.tif", "--timeout", "0"], "--timeout"),
+        "off-map point": (["--bbox", "-190,36.5,-84.2,36.6", "-o", "{out}.tif"], "within -180..180"),
     },
     "info": {
         "missing file": (["{missing}.npz"], "{missing}.npz"),

@@ -227,17 +227,30 @@ def visibility_preview(path, out, *, k=5, looking=None) -> dict:
     :func:`looking_for_map` report.  Everything is computed before the image is
     written, so a failure leaves no file.
     """
-    from . import plot
-    from ._io import check_output_path
-    from .errors import BudgetExceeded, InvalidMapError, InvalidParameterError
     from .map import load_map
-    from .route_files import PREVIEW_SUFFIXES
-    from .vantage import visibility_stats
 
-    out = check_output_path(out)  # fail before the (slower) drawing
+    _check_preview_path(out)  # fail before the (slower) drawing
+    return visibility_preview_of(load_map(path), path, out, k=k, looking=looking)
+
+
+def _check_preview_path(out):
+    from ._io import check_output_path
+    from .errors import InvalidParameterError
+    from .route_files import PREVIEW_SUFFIXES
+
+    out = check_output_path(out)
     if out.suffix.lower() not in PREVIEW_SUFFIXES:
         raise InvalidParameterError(f"{out}: preview images are .png, .pdf or .svg, not {out.suffix!r}")
-    m = load_map(path)
+    return out
+
+
+def visibility_preview_of(m, path, out, *, k=5, looking=None) -> dict:
+    """:func:`visibility_preview` of the map ``m`` (named ``path`` in messages and the title)."""
+    from . import plot
+    from .errors import BudgetExceeded, InvalidMapError
+    from .vantage import visibility_stats
+
+    out = _check_preview_path(out)
     if m.visibility is None:
         raise InvalidMapError(f"{path}: the map has no visibility; rebuild it with "
                               f"`terrainnav build-graph DEM -o MAP.npz --visibility gate|los`")

@@ -321,3 +321,32 @@ def looking_options(fn):
     for o in reversed(opts):
         wrapper = o(wrapper)
     return wrapper
+
+
+# -- reading a DEM (info / preview of a DEM rather than a map) -------------------------
+def dem_read_options(fn):
+    """Add ``--bbox``, ``--bbox-crs`` and ``--size``: the part of a DEM given instead of a map file."""
+    opts = [
+        click.option("--bbox", type=Numbers(4, "W,S,E,N"), default=None, metavar="W,S,E,N",
+                     help="A DEM only: the box to read, lon/lat degrees (or in --bbox-crs)."),
+        click.option("--bbox-crs", default="EPSG:4326", show_default=True, metavar="EPSG:N|map",
+                     help="A DEM only: CRS of --bbox (a CRS string, or map for the DEM's own units)."),
+        click.option("--size", type=click.IntRange(2, 100_000), default=None, metavar="N",
+                     help="A DEM only: N x N cells (read from the coarsest overview that has them)."),
+    ]
+    for o in reversed(opts):
+        fn = o(fn)
+    return fn
+
+
+def check_dem_only(path, *, bbox=None, size=None, looking=None):
+    """Refuse options that apply to the other kind of input: --bbox/--size to a map, --looking to a DEM."""
+    from ..errors import InvalidParameterError
+
+    if bbox is not None or size is not None:
+        opt = "--bbox" if bbox is not None else "--size"
+        raise InvalidParameterError(f"{opt} reads part of a DEM; {path} is a map file (build-graph --bbox/--size "
+                                    f"makes a map of a part)")
+    if looking is not None:
+        raise InvalidParameterError(f"--looking needs a map file; {path} is a DEM (build one with "
+                                    f"`terrainnav build-graph {path} -o MAP.npz`)")

@@ -252,6 +252,60 @@ def check_geojson(name, data):
                            {"o.geojson": data}, {"name": name})
 
 
+# -- bounding boxes and the DEM API's answers --------------------------------------------
+BBOX_SEEDS = [b"-84.399,36.696,-84.395,36.699", b"-84.3,36.5,-84.2,36.6", b"-180,-90,180,90", b"0,0,1e-9,1e-9",
+              b"-84.395,36.699,-84.399,36.696", b"1e308,0,1e309,1", b" -84.4 , 36.69 ,-84.39,36.7 "]
+#: A box inside the ``lonlat.tif`` seed raster.
+SEED_BOX = (-84.399, 36.696, -84.395, 36.699)
+RESPONSE_TYPES = ["application/octet-stream", "image/tiff", "text/html; charset=utf-8", "", "text/plain"]
+
+
+@st.composite
+def bbox_inputs(draw):
+    text = draw(S.mutated_text(draw(st.sampled_from(BBOX_SEEDS)), 3))
+    return text, draw(st.sampled_from(["COP30", "srtmgl3", "GEDI_L3", "nope"]))
+
+
+def check_bbox(text, dem):
+    """A box string as the commands split it: refused in one line, or read from the lon/lat seed raster."""
+    from terrainnav.errors import BudgetExceeded, InvalidDEMError, InvalidParameterError
+    from terrainnav.fetch import check_request
+    from terrainnav.regrid import load_dem_metric
+
+    parts = text.decode("latin-1").split(",")
+    files, meta = {"bbox.txt": text}, {"dem": dem}
+    check_library_call("bbox", lambda: check_request(dem, parts), (InvalidParameterError,), [], files, meta)
+    with _Folder() as d:
+        p = d / "lonlat.tif"
+        p.write_bytes(corpus.dem_seeds()["lonlat.tif"])
+        check_library_call("bbox", lambda: load_dem_metric(p, bbox=parts),
+                           (InvalidParameterError, InvalidDEMError, BudgetExceeded), [p], files, meta, count=False)
+
+
+@st.composite
+def response_inputs(draw):
+    kind = draw(st.sampled_from(["raster", "raster", "page"]))
+    if kind == "raster":
+        name = draw(st.sampled_from(["lonlat.tif", "plain.tif", "deflate-tiled.tif"]))
+        data = draw(S.mutated_bytes(corpus.dem_seeds()[name], 4))
+    else:
+        data = draw(S.mutated_text(b"<!DOCTYPE html><html><head><title>Error</title></head><body><p>Error: "
+                                   b"Invalid API key &amp; more</p><script>x()</script></body></html>", 3))
+    return data, draw(st.sampled_from(range(len(RESPONSE_TYPES))))
+
+
+def check_response(data, type_index):
+    """Whatever a server sends as the DEM of ``SEED_BOX`` is a checked raster or one DownloadError line."""
+    from terrainnav.errors import DownloadError
+    from terrainnav.fetch import check_raster
+
+    with _Folder() as d:
+        p = d / "answer.tif"
+        p.write_bytes(data)
+        check_library_call("dem-response", lambda: check_raster(p, SEED_BOX, RESPONSE_TYPES[type_index]),
+                           (DownloadError,), [], {"answer.tif": data}, {"type": type_index})
+
+
 #: target name -> (strategy factory, check taking the drawn tuple's items)
 LIBRARY_TARGETS = {
     "dem": (dem_inputs, check_dem),
@@ -259,6 +313,8 @@ LIBRARY_TARGETS = {
     "scenario": (scenario_inputs, check_scenario),
     "realizations": (realization_inputs, check_realizations),
     "geojson": (geojson_inputs, check_geojson),
+    "bbox": (bbox_inputs, check_bbox),
+    "dem-response": (response_inputs, check_response),
 }
 
 
@@ -272,6 +328,10 @@ def replay(target, case_dir: Path, meta: dict):
         check_map(meta.get("name", "m.npz"), data)
     elif target == "scenario":
         check_scenario(meta.get("name", "s.json"), files["s.json"], files.get(corpus.SCENARIO_MAP))
+    elif target == "bbox":
+        check_bbox(files["bbox.txt"], meta["dem"])
+    elif target == "dem-response":
+        check_response(files["answer.tif"], meta.get("type", 0))
     elif target in ("realizations", "geojson"):
         LIBRARY_TARGETS[target][1](meta.get("name", name), data)
     else:

@@ -125,3 +125,28 @@ def test_build_graph_from_a_url_with_bbox_writes_the_local_map(loopback, jacksbo
     assert_error(res, "holds no two cells", folder=tmp_path, before=before)
     res = run("build-graph", loopback.url("gone.tif"), "-o", tmp_path / "x.npz")
     assert_error(res, "gone.tif", folder=tmp_path, before=before)
+
+
+def test_small_bbox_of_a_large_cog_reads_a_few_percent_of_it(loopback, tmp_path):
+    """A 1024 x 1024 float32 COG (256 x 256 tiles): a 40-cell box reads one tile's worth, not the file."""
+    import rasterio
+    from rasterio.shutil import copy as raster_copy
+    from rasterio.transform import Affine
+
+    rng = np.random.default_rng(3)
+    z = (300 + np.cumsum(rng.normal(0, 1, (1024, 1024)), axis=0)).astype("float32")
+    plain = tmp_path / "plain.tif"
+    prof = {"driver": "GTiff", "width": 1024, "height": 1024, "count": 1, "dtype": "float32", "crs": "EPSG:4326",
+            "transform": Affine(1 / 3600, 0, 10.0, 0, -1 / 3600, 47.0)}
+    with rasterio.Env(GDAL_PAM_ENABLED="NO"):
+        with rasterio.open(plain, "w", **prof) as ds:
+            ds.write(z, 1)
+        raster_copy(plain, loopback.root / "big.tif", driver="COG", blocksize=256, compress="deflate")
+    size = (loopback.root / "big.tif").stat().st_size
+    box = (10.0 + 300 / 3600, 47.0 - 340 / 3600, 10.0 + 340 / 3600, 47.0 - 300 / 3600)  # inside one of 16 tiles
+    remote = load_dem_metric(loopback.url("big.tif"), bbox=box, height_range=None)
+    sent = loopback.bytes_sent("big.tif")
+    assert remote.shape == (40, 40)
+    np.testing.assert_array_equal(remote.elevation, z[300:340, 300:340])
+    _same(remote, load_dem_metric(loopback.root / "big.tif", bbox=box, height_range=None))
+    assert sent < 0.1 * size, (sent, size)  # measured: 5.5 % (the tile, and the header)

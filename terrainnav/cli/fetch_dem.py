@@ -17,8 +17,9 @@ _DATASETS = ("SRTMGL3", "SRTMGL1", "SRTMGL1_E", "NASADEM", "COP30", "COP90", "AW
 @click.option("--bbox", type=Numbers(4, "W,S,E,N"), required=True, metavar="W,S,E,N",
               help="The box in lon/lat degrees (WGS 84): west, south, east, north.")
 @click.option("--dem", "dem", type=click.Choice(_DATASETS, case_sensitive=False), default="COP30",
-              show_default=True, help="Dataset of the API (docs/dem.md lists their cell sizes, licences and "
-                                      "area limits).")
+              show_default=True, metavar="NAME",
+              help=f"Dataset of the API, any case: {', '.join(_DATASETS)} (docs/dem.md gives their cell sizes, "
+                   f"licences and area limits).")
 @output_opt(help="GeoTIFF to write; written to a temporary file and renamed.")
 @click.option("--api-key", default=None, metavar="KEY",
               help="OpenTopography API key [default: $OPENTOPOGRAPHY_API_KEY]. An option is visible to other "

@@ -52,6 +52,7 @@ EXPERIMENTS = {
     "terrain": "terrain",
     "ablation": "ablation",
     "rpp-scaling": "rpp_scaling",
+    "waypoints": "waypoints",
 }
 
 

@@ -8,9 +8,11 @@ and rows they made.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .frame import save_preview, use_file_backend
+from .frame import OKABE_ITO, save_preview, use_file_backend
 from .mission import plot_mission
 
 #: Verdict colours of the per-map comparison (Okabe-Ito green, grey, vermillion).
@@ -172,4 +174,50 @@ def terrain_routes_figure(scenario, flights, path):
                      title=f"{label}: cost {m.cost:.2f}")
     fig.tight_layout()
     save_preview(path, fig, dpi=150, min_width_px=1200)
+    plt.close(fig)
+
+#: Bar colours per λ agent of the waypoints figure; the separate legs' bars are hatched and lighter.
+_TOUR_COLOURS = {"lambda1": OKABE_ITO["sky"], "lambda3": OKABE_ITO["blue"]}
+
+
+def waypoints_figure(rows, path):
+    """One panel per (order, map): for each waypoint count (and all tours), the relative gain of
+    λ = 1 and λ = 3 over SP on the tour (solid) and on its legs flown separately (hatched).
+
+    ``rows``: :func:`terrainnav.experiments.tours.summarize_tours` rows.
+    """
+    use_file_backend()
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    maps = list(dict.fromkeys(r["map"] for r in rows))
+    orders = list(dict.fromkeys(r["order"] for r in rows))
+    fig, axes = plt.subplots(len(orders), len(maps), figsize=(4.6 * len(maps), 3.3 * len(orders)), squeeze=False)
+    bars = [(k, mode) for k in _TOUR_COLOURS for mode in ("tour", "legs")]
+    width = 0.8 / len(bars)
+    for i, order in enumerate(orders):
+        for j, name in enumerate(maps):
+            ax = axes[i, j]
+            rs = [r for r in rows if r["map"] == name and r["order"] == order]
+            x = np.arange(len(rs))
+            for b, (k, mode) in enumerate(bars):
+                vals = [100 * r.get(f"gain_{k}_{mode}", math.nan) for r in rs]
+                vals = [0.0 if not math.isfinite(v) else v for v in vals]
+                ax.bar(x + (b - (len(bars) - 1) / 2) * width, vals, width, color=_TOUR_COLOURS[k],
+                       alpha=1.0 if mode == "tour" else 0.55, hatch=None if mode == "tour" else "///",
+                       edgecolor="black", lw=0.6)
+            ax.axhline(0, color="black", lw=0.8)
+            ax.set_xticks(x, [f"{r['n_waypoints']}\n({r['n_runs']} runs)" for r in rs], fontsize=8)
+            ax.set_title(f"{name}, {order} order", fontsize=10)
+            ax.set_ylabel("gain over SP (%)", fontsize=9)
+            ax.tick_params(axis="y", labelsize=8)
+            ax.set_xlabel("waypoints", fontsize=9)
+    what = {"tour": "one tour (memory kept)", "legs": "legs flown separately"}
+    handles = [Patch(facecolor=_TOUR_COLOURS[k], alpha=1.0 if mode == "tour" else 0.55,
+                     hatch=None if mode == "tour" else "///", edgecolor="black",
+                     label=f"λ = {k[len('lambda'):]}, {what[mode]}") for k, mode in bars]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
+    fig.suptitle("Relative gain of λ over SP: tours against the same legs flown one by one", fontsize=11)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    save_preview(path, fig, dpi=150, min_width_px=900)
     plt.close(fig)

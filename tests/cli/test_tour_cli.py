@@ -157,3 +157,20 @@ def test_many_waypoints_take_the_heuristic(map_file, tmp_path):
     assert "order best by 2-opt" in r.stdout
     assert sorted(s.waypoints) == sorted(node_at(map_file, a, b) for a, b in cells)
     assert np.all(np.diff([s.start, *s.waypoints, s.goal]) != 0)
+
+
+def test_a_waypoint_cut_off_is_reported_not_walked_forever():
+    from terrainnav.graph import Graph
+    from terrainnav.route import format_route, plan_route
+    from terrainnav.scenario import Obstacle
+    from terrainnav.visibility import Visibility
+
+    g = Graph.from_edges(4, [[0, 1], [1, 2], [2, 3]], [1.0, 1.0, 1.0])  # a line; edge 1 (1-2) may be blocked
+    s = Scenario(g, Visibility.incident_only(g), 0, 3, (Obstacle([1], 0.9),), waypoints=(2,))
+    res = plan_route(s, lam=0, truth_seed=0)  # seed 0 blocks it
+    rep = res.report
+    assert rep["mission"]["blocked_obstacles"] == [0] and rep["status"] == "waypoint-cut-off"
+    assert rep["waypoints"] == [{"name": "W1", "node": 2, "planned_step": 2, "step": None, "reached": False}]
+    assert [(l["to"], l["complete"], l["cost"]) for l in rep["legs"]] == [("W1", False, 1.0), ("Goal", False, None)]
+    text = format_route(rep)
+    assert "1 Start->W1 1.0000, planned 2.0000, shortest 2.0000, W1 not reached; 2 W1->Goal not started" in text

@@ -11,7 +11,7 @@ observations make λ > 0 pay more on tours than on single legs: the relative
 gain of λ over SP on the tour, against the gain on its legs flown
 separately (the legs' costs summed per trial).
 
-Full run (about 15 minutes of one core): the plateau map with 18
+Full run (about 6 minutes of one core): the plateau map with 18
 chokepoints and the default DEM at 32 x 32 (``size`` for another), p = 0.5,
 4 tours per waypoint count, 24 realisations.  ``--quick``: the
 quick maps of the plateau and terrain experiments, one tour per waypoint

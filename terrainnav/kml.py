@@ -125,8 +125,11 @@ def kml_text(geojson_doc, *, name="terrainnav route", description=None) -> str:
         elif kind == "leg":
             pm = _sub(folder("Legs"), "Placemark")
             _sub(pm, "name", f"leg {props.get('leg')}: {props.get('from')} to {props.get('to')}")
+            from .route_stats import format_cost, format_length
+
             _sub(pm, "description", f"steps {props.get('first_step')} to {props.get('last_step')}, "
-                                    f"{props.get('length_m', 0):,.0f} m, cost {props.get('cost', float('nan')):.4g}"
+                                    f"{format_length(props.get('length_m', 0.0))}, cost "
+                                    f"{format_cost(props.get('cost', float('nan')), props.get('cost_unit', '?'))}"
                  + ("" if props.get("complete", True) else f"; {props.get('to')} not reached"))
             _sub(pm, "styleUrl", f"#leg{2 - int(props.get('leg', 1)) % 2}")
             ls = _sub(pm, "LineString")

@@ -176,3 +176,14 @@ def test_kml_has_a_legs_folder_and_the_waypoints(tg):
     assert names == ["Start", "W1", "W2", "W3", "Goal"]
     n_coords = [len(p.find(f"{KML}LineString/{KML}coordinates").text.split()) for p in legs]
     assert n_coords == [4, 4, 4, 4]
+
+
+def test_kml_leg_descriptions_give_length_and_cost_with_units(tg):
+    t, g = tg
+    route, wps = nodes(g, CELLS), nodes(g, WAYPOINT_CELLS).tolist()
+    doc = export.geojson_route(t, g, route, start=route[0], goal=route[-1], waypoints=wps,
+                               properties={"cost_model": "tobler"})
+    root = ET.fromstring(kml_text(doc).split("?>", 1)[1])
+    legs = [f for f in root.iter(KML + "Folder") if f.find(KML + "name").text == "Legs"][0]
+    first = legs.find(KML + "Placemark").find(KML + "description").text
+    assert first.startswith("steps 0 to 3, 3 m, cost ") and first.endswith(" s")  # 1 m cells

@@ -28,7 +28,8 @@ from .options import memory_limit_opt, TRIALS, OneLineCommand, handle_errors, jo
 def command(name, out_dir, quick, seed, jobs, dask_address, preset, trials, no_progress):
     """Run experiment NAME (plateau = Table I, procedural = Table II + Fig. 5,
     terrain = Table III + Fig. 4, ablation = Table IV, rpp-scaling, waypoints = tours through
-    waypoints against their legs flown separately) into --out."""
+    waypoints against their legs flown separately, baselines = every agent against the optimum,
+    SP under both tie rules, HOP and ORO) into --out."""
     from ..experiments import run
 
     kwargs = {"quick": quick, "seed": seed, "jobs": jobs, "progress": not no_progress, "dask": dask_address}

@@ -53,6 +53,7 @@ EXPERIMENTS = {
     "ablation": "ablation",
     "rpp-scaling": "rpp_scaling",
     "waypoints": "waypoints",
+    "baselines": "baselines",
 }
 
 

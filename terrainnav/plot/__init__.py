@@ -19,8 +19,8 @@ See ``docs/previews.md`` for how to read a preview.
 """
 
 from .decorations import label_boxes
-from .experiments import (draw_plateau_map, plateau_map_figure, procedural_improvement_figure, procedural_maps_figure,
-                          rpp_scaling_figure, terrain_routes_figure, waypoints_figure)
+from .experiments import (baselines_figure, draw_plateau_map, plateau_map_figure, procedural_improvement_figure,
+                          procedural_maps_figure, rpp_scaling_figure, terrain_routes_figure, waypoints_figure)
 from .frame import OKABE_ITO, VANTAGE_COLOURS, close, save_preview, use_file_backend
 from .mission import mission_caption, plot_mission
 from .summaries import plot_cost_surface, plot_vantage_points, plot_visibility_counts, plot_visibility_summary
@@ -29,7 +29,7 @@ from .trees import plot_tree
 from .tuning import plot_tuning
 
 __all__ = [
-    "OKABE_ITO", "VANTAGE_COLOURS", "close", "draw_plateau_map", "label_boxes", "mission_caption",
+    "OKABE_ITO", "VANTAGE_COLOURS", "baselines_figure", "close", "draw_plateau_map", "label_boxes", "mission_caption",
     "plateau_map_figure", "plot_cost_surface", "plot_mission", "plot_terrain", "plot_tree", "plot_tuning",
     "plot_vantage_points",
     "plot_visibility_counts", "plot_visibility_summary", "procedural_improvement_figure", "procedural_maps_figure",

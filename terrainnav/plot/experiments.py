@@ -221,3 +221,40 @@ def waypoints_figure(rows, path):
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
     save_preview(path, fig, dpi=150, min_width_px=900)
     plt.close(fig)
+
+
+def baselines_figure(rows, path):
+    """Expected cost and its 95 % interval per agent, one panel per map (the baselines experiment's rows).
+
+    ``rows``: ``map``, ``label``, ``mean``, ``ci_lo``, ``ci_hi`` (rows without
+    ``mean`` are skipped); the optimal agent's cost, where present, is a
+    dashed line across its panel.
+    """
+    use_file_backend()
+    import matplotlib.pyplot as plt
+
+    maps = list(dict.fromkeys(r["map"] for r in rows if "mean" in r))
+    fig, axes = plt.subplots(1, max(len(maps), 1), figsize=(3.6 * max(len(maps), 1), 4.2), squeeze=False)
+    for ax, name in zip(axes[0], maps):
+        mine = [r for r in rows if r["map"] == name and "mean" in r]
+        y = np.arange(len(mine))[::-1]
+        mean = np.array([r["mean"] for r in mine], dtype=float)
+        lo = np.array([r["ci_lo"] for r in mine], dtype=float)
+        hi = np.array([r["ci_hi"] for r in mine], dtype=float)
+        lo = np.where(np.isfinite(lo), lo, mean)
+        hi = np.where(np.isfinite(hi), hi, mean)
+        colours = ["#000000" if r["agent"] == "optimal" else "#0072B2" if r["agent"].startswith("lambda")
+                   else "#D55E00" if r["agent"].startswith("sp") else "#009E73" for r in mine]
+        ax.errorbar(mean, y, xerr=[mean - lo, hi - mean], fmt="none", ecolor="#777777", capsize=3)
+        ax.scatter(mean, y, c=colours, zorder=3)
+        for r in mine:
+            if r["agent"] == "optimal":
+                ax.axvline(r["mean"], color="#000000", ls="--", lw=0.8)
+        ax.set_yticks(y)
+        ax.set_yticklabels([r["label"] for r in mine], fontsize=8)
+        ax.set_title(name, fontsize=10)
+        ax.set_xlabel("expected cost (95 % CI)")
+        ax.grid(True, axis="x", alpha=0.3)
+    fig.tight_layout()
+    save_preview(path, fig, dpi=150, min_width_px=900)
+    plt.close(fig)

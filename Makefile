@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 KERNEL_TESTS ?= tests/kernels tests/test_shortest.py tests/test_sampling.py tests/test_utility.py
 
 .PHONY: demo test test-fast test-nojit install bench clean data
-.PHONY: fuzz
+.PHONY: fuzz reproduce
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -42,6 +42,23 @@ test-nojit: $(STAMP)
 FUZZ_CASES ?= 10000
 fuzz: $(STAMP)
 	$(BIN)/python tests/fuzz/run.py --cases $(FUZZ_CASES)
+
+# The full experiments of docs/reproduction.md (hours of CPU; RUNS and JOBS adjustable), then its
+# generated tables rewritten from those runs' records (terrainnav/experiments/report.py).
+RUNS ?= runs
+JOBS ?= 2
+EXPERIMENT = $(BIN)/python -m terrainnav.cli.main experiment
+reproduce: $(STAMP)
+	$(EXPERIMENT) plateau --out $(RUNS)/plateau --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) plateau --preset code --out $(RUNS)/plateau-code --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) procedural --out $(RUNS)/procedural --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) procedural --preset code --out $(RUNS)/procedural-code --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) terrain --out $(RUNS)/terrain --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) terrain --preset code --out $(RUNS)/terrain-code --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) ablation --out $(RUNS)/ablation --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) ablation --preset code --out $(RUNS)/ablation-code --jobs $(JOBS) --no-progress
+	$(EXPERIMENT) baselines --out $(RUNS)/baselines --jobs $(JOBS) --no-progress
+	$(BIN)/python -m terrainnav.experiments.report docs/reproduction.md $(RUNS)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py

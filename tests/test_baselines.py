@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -72,3 +73,33 @@ def test_relative_gap_is_paired_over_shared_realisations():
     gain, glo, ghi = relative(opt, a, sign=-1.0)     # how much cheaper opt is than a, relative to a
     assert gain == pytest.approx(100 * d.mean() / np.mean([12.0, 11.0, 30.0]))
     assert glo <= gain <= ghi
+
+
+def test_report_rewrites_the_blocks_of_reproduction_md_from_quick_runs(quick, tmp_path):
+    from pathlib import Path
+
+    from terrainnav.experiments.report import BLOCKS, render
+
+    plateau = tmp_path / "plateau-quick"
+    r = CliRunner().invoke(cli, ["experiment", "plateau", "--quick", "--out", str(plateau), "--no-progress"])
+    assert r.exit_code == 0, r.output
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    for name in ("plateau", "plateau-code"):
+        (runs / name).symlink_to(plateau)
+    (runs / "baselines").symlink_to(quick)
+    doc = Path(__file__).resolve().parent.parent / "docs" / "reproduction.md"
+    copy = tmp_path / "reproduction.md"
+    copy.write_text(doc.read_text(encoding="utf-8"), encoding="utf-8")
+    status = render(copy, runs)
+    assert set(status) == set(BLOCKS)                      # every block the generator knows is in the document
+    assert status["table1"] == status["baselines"] == status["wall-times"] == "written"
+    assert status["table2"] == "missing procedural" and status["table4-code"] == "missing ablation-code"
+    before, after = doc.read_text(encoding="utf-8"), copy.read_text(encoding="utf-8")
+    strip = lambda t: re.sub(r"<!-- generated: ([\w-]+) .*?<!-- end generated: \1 -->", "", t, flags=re.S)  # noqa: E731
+    assert strip(before) == strip(after)                   # nothing outside the blocks changed
+    table = read_csv(plateau / "table.csv")
+    sp = next(row for row in table if row["agent"] == "sp")
+    assert f"| SP | 43.75 | 16.05 | 2.5 | {float(sp['mean']):.2f} |" in after
+    assert "quick run, seed 0" in after
+    assert render(copy, runs) == status and copy.read_text(encoding="utf-8") == after   # idempotent

@@ -53,6 +53,9 @@ from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, 
 @click.option("--preset", type=click.Choice(["paper", "code"]), default="paper", show_default=True,
               help="Sampling/utility choices of the paper or of its authors' code.")
 @click.option("--max-paths", type=click.IntRange(1, 10**9), default=100_000, show_default=True, help="Tree-size limit.")
+@click.option("--utility", type=click.Choice(["leg", "tour"]), default="leg", show_default=True,
+              help="On a tour (--via): the utility that prices a view, from one tree to the next stop at each leg "
+                   "(the paper's method, leg by leg) or from trees over every remaining leg, summed.")
 @click.option("--preview", type=click.Path(dir_okay=False), metavar="PNG",
               help="Write a mission preview image (.png, .pdf or .svg; see docs/previews.md).")
 @click.option("--geojson", type=click.Path(dir_okay=False), metavar="FILE",
@@ -68,13 +71,14 @@ from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, 
 @memory_limit_opt
 @handle_errors
 def command(source, start, goal, via, order, point_mode, lam, obstacles, auto, radii, p, truth_seed, n, r, m, progress,
-            preset, max_paths, seed, as_json, verbose=False, preview=None, geojson=None, gpx=None, kml=None):
+            preset, max_paths, seed, as_json, verbose=False, preview=None, geojson=None, gpx=None, kml=None,
+            utility="leg"):
     """Plan a route that trades walking for views; optionally fly it on drawn blockages."""
     from ..route import format_route, plan_route
 
     res = plan_route(source, start=start, goal=goal, via=via, order=order, point_mode=point_mode or "rowcol",
                      polygons=obstacles, ovals=auto, radii=radii, p=p, name="", lam=lam, truth_seed=truth_seed, seed=seed,
-                     agent_options=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths),
+                     agent_options=dict(n=n, r=r, m=m, preset=preset, max_paths=max_paths, utility=utility),
                      preview=preview, geojson=geojson, gpx=gpx, kml=kml, progress=progress)
     if as_json:
         click.echo(json.dumps(res.report, indent=1))

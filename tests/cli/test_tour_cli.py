@@ -174,3 +174,14 @@ def test_a_waypoint_cut_off_is_reported_not_walked_forever():
     assert [(l["to"], l["complete"], l["cost"]) for l in rep["legs"]] == [("W1", False, 1.0), ("Goal", False, None)]
     text = format_route(rep)
     assert "1 Start->W1 1.0000, planned 2.0000, shortest 2.0000, W1 not reached; 2 W1->Goal not started" in text
+
+
+def test_whole_tour_utility_is_an_option(map_file):
+    args = ["plan", map_file, "--start", "0,9", "--goal", "9,0", *via_args(), "--lambda", 3, "--auto-obstacles", 2,
+            "--truth-seed", 4, "--n", 2, "--r", 2, "--json"]
+    leg = json.loads(assert_ok(run(*args)).stdout)
+    tour = json.loads(assert_ok(run(*args, "--utility", "tour")).stdout)
+    for rep in (leg, tour):
+        assert rep["mission"]["reached"] and len(rep["legs"]) == 4
+        assert rep["mission"]["cost"] >= rep["mission"]["true_shortest_cost"] - 1e-9
+

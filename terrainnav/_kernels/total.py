@@ -3,9 +3,10 @@
 ``los``: the observer/target pairs are enumerated offset by offset
 (:func:`los_count_offsets`).  For one offset ``(dr, dc)`` the crossings of the
 sight line (docs/visibility.md) are the same for every observer, so they are
-listed once and tested for a whole grid row of observers at a time, the
-observers still seeing their target compacted after every crossing (the
-kernel of :mod:`.los_pairs`, counting instead of writing a pair matrix).
+listed once and tested for a whole grid row of observers at a time: branch
+free over the whole row while at least a third of its observers still see
+their target, then over the survivors only, compacted after every crossing
+(the kernel of :mod:`.los_pairs`, counting instead of writing a pair matrix).
 When the observer and target heights are equal, the sight line from ``O`` to
 ``T`` is the one from ``T`` to ``O``: only the offsets of one half-plane are
 tested and each visible pair counts for both ends.
@@ -31,6 +32,8 @@ from .los_pairs import offset_crossings
 
 #: Crossings tested for a whole row of observers before the survivors are compacted.
 N_DENSE = 3
+#: ... and further crossings while more than 1/DENSE_SHARE of the row's observers still see their target.
+DENSE_SHARE = 3
 
 
 @njit(cache=True, nogil=True)
@@ -57,74 +60,95 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
         return
     ra, ca, rb, cb, ff, tt, thr, order = offset_crossings(dr, dc, tol, kcurv, d2m)
     n = len(order)
-    act = np.empty(nc, np.int64)
+    # flat offsets of each crossing's two cells from the row's first observer;
+    # the rows are read as slices indexed by unsigned integers, so the inner
+    # loops carry no negative-index checks and vectorise
+    oa = np.empty(n, np.int64)
+    ob = np.empty(n, np.int64)
+    for i in range(n):
+        oa[i] = ra[i] * W + ca[i]
+        ob[i] = rb[i] * W + cb[i]
+    hf = h.ravel()
+    act = np.empty(nc, np.uint64)
     ze = np.empty(nc)
     dz = np.empty(nc)
-    alive = np.empty(nc, np.bool_)
+    alive = np.empty(nc, np.uint8)
     n_dense = min(n, N_DENSE)
     for r0 in range(r_lo, r_hi):
         r1 = r0 + dr
-        # every observer of the row against the first crossings, branch free
-        # (contiguous, vectorised); nodata ends give NaN and are never alive
+        base = r0 * W + c_lo
+        # every observer of the row against the first crossings, branch free;
+        # nodata ends give NaN and are never alive
+        zo_row = hf[base:base + nc]
+        zt_row = hf[base + dr * W + dc:base + dr * W + dc + nc]
         for j in range(nc):
-            zo = h[r0, c_lo + j]
-            zt = h[r1, c_lo + dc + j]
+            zo = zo_row[j]
+            zt = zt_row[j]
             ze[j] = zo + oh
-            dz[j] = zt + th - kcurv * d2m - ze[j]
+            dz[j] = zt + th - kcurv * d2m - (zo + oh)
             alive[j] = (zo == zo) & (zt == zt)
-        for p in range(n_dense):
+        # ... and against the next ones while enough of the row still sees
+        # its target: a dense pass costs less per test than a compacted one
+        nalive = nc
+        best_p = n_dense
+        best_n = 0
+        p = 0
+        while p < n:
             i = order[p]
-            rA = r0 + ra[i]
-            rB = r0 + rb[i]
-            cA = c_lo + ca[i]
-            cB = c_lo + cb[i]
+            A = hf[base + oa[i]:base + oa[i] + nc]
+            B = hf[base + ob[i]:base + ob[i] + nc]
             f = ff[i]
             t = tt[i]
             e = thr[i]
+            s = 0
             for j in range(nc):
-                a = h[rA, cA + j]
-                z = a + f * (h[rB, cB + j] - a)
-                alive[j] &= not (z > ze[j] + t * dz[j] + e)
+                a = A[j]
+                z = a + f * (B[j] - a)
+                v = alive[j] & np.uint8(not (z > ze[j] + t * dz[j] + e))
+                alive[j] = v
+                s += v
+            if p >= n_dense and nalive - s > best_n:
+                best_n = nalive - s
+                best_p = p
+            nalive = s
+            p += 1
+            if nalive == 0 or (p >= n_dense and nalive * DENSE_SHARE < nc):
+                break
         nact = 0
-        for j in range(nc):
-            act[nact] = j
-            nact += 1 if alive[j] else 0
+        if nalive > 0:
+            for j in range(nc):
+                act[nact] = j
+                nact += alive[j]
         # the survivors against the other crossings, compacted after each.  The
         # crossing that hid the most targets of this row is tried first among
         # them in the next row: speed only, never the answer
-        best_p = n_dense
-        best_n = 0
-        for p in range(n_dense, n):
-            if nact == 0:
-                break
+        while p < n and nact > 0:
             i = order[p]
-            rA = r0 + ra[i]
-            rB = r0 + rb[i]
-            cA = c_lo + ca[i]
-            cB = c_lo + cb[i]
+            A = hf[base + oa[i]:base + oa[i] + nc]
+            B = hf[base + ob[i]:base + ob[i] + nc]
             f = ff[i]
             t = tt[i]
             e = thr[i]
             m2 = 0
             for m in range(nact):
                 j = act[m]
-                a = h[rA, cA + j]
-                z = a + f * (h[rB, cB + j] - a)
+                a = A[j]
+                z = a + f * (B[j] - a)
                 act[m2] = j
-                m2 += 0 if z > ze[j] + t * dz[j] + e else 1
+                m2 += not (z > ze[j] + t * dz[j] + e)
             if nact - m2 > best_n:
                 best_n = nact - m2
                 best_p = p
             nact = m2
+            p += 1
         if best_p > n_dense:
             i = order[best_p]
-            for p in range(best_p, n_dense, -1):
-                order[p] = order[p - 1]
+            for q in range(best_p, n_dense, -1):
+                order[q] = order[q - 1]
             order[n_dense] = i
-        base0 = r0 * W + c_lo
-        base1 = r1 * W + c_lo + dc
+        base1 = base + dr * W + dc
         for m in range(nact):
-            acc[base0 + act[m]] += 1
+            acc[base + act[m]] += 1
         if symmetric:
             for m in range(nact):
                 acc[base1 + act[m]] += 1

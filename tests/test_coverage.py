@@ -75,16 +75,18 @@ def test_metre_range_and_curvature(model):
     assert np.array_equal(cell_counts(t, model), _oracle(t, model))
 
 
-@pytest.mark.parametrize("seed, model", [
-    (1, VisibilityModel("los", observer_height=20.0)),
-    (2, VisibilityModel("los", observer_height=20.0, target_height=20.0, max_range=12.0)),
-    (3, VisibilityModel("los", observer_height=2.0, max_range=600.0, range_units="m", curvature=True)),
+@pytest.mark.parametrize("seed, shape, model", [
+    (1, (26, 41), VisibilityModel("los", observer_height=20.0)),
+    (2, (26, 41), VisibilityModel("los", observer_height=20.0, target_height=20.0, max_range=12.0)),
+    (3, (14, 90), VisibilityModel("los", observer_height=2.0, max_range=600.0, range_units="m", curvature=True)),
+    (4, (14, 90), VisibilityModel("los", observer_height=5.0, target_height=5.0)),
 ])
-def test_rows_of_many_observers(seed, model):
+def test_rows_of_many_observers(seed, shape, model):
     # rows long enough that the kernel's dense passes, compacted passes and the
-    # switch between them all run; smooth and rough terrain, a nodata patch
+    # switch between them all run, on short rows (joined into one run) and long
+    # ones (a block each); smooth and rough terrain, a nodata patch
     rng = np.random.default_rng(seed)
-    z = rng.normal(size=(26, 41)).cumsum(axis=0).cumsum(axis=1) * 0.5 + rng.normal(size=(26, 41)) * 3
+    z = rng.normal(size=shape).cumsum(axis=0).cumsum(axis=1) * 0.5 + rng.normal(size=shape) * 3
     z[5:8, 30:33] = np.nan
     t = Terrain.from_array(z, cell_size=(30.0, 30.0), crs="EPSG:32617",
                            transform=(30.0, 0.0, 500000.0, 0.0, -30.0, 4000000.0))

@@ -34,6 +34,10 @@ from .los_pairs import offset_crossings
 N_DENSE = 3
 #: ... and further crossings while more than 1/DENSE_SHARE of the row's observers still see their target.
 DENSE_SHARE = 3
+#: Observers tested together (a block of the flat run of cells, see :func:`_count_offset`).
+SPAN = 4096
+#: Rows with at least this many observers are blocks of their own.
+ROW_RUN = 64
 
 
 @njit(cache=True, nogil=True)
@@ -46,8 +50,7 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
     r_hi = min(H, H - dr)
     c_lo = max(0, -dc)
     c_hi = min(W, W - dc)
-    nc = c_hi - c_lo
-    if nc <= 0 or r_hi <= r_lo:
+    if c_hi <= c_lo or r_hi <= r_lo:
         return
     if adr <= 1 and adc <= 1:  # neighbours: always visible between data cells
         for r0 in range(r_lo, r_hi):
@@ -69,24 +72,42 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
         oa[i] = ra[i] * W + ca[i]
         ob[i] = rb[i] * W + cb[i]
     hf = h.ravel()
-    act = np.empty(nc, np.uint64)
-    ze = np.empty(nc)
-    dz = np.empty(nc)
-    alive = np.empty(nc, np.uint8)
+    # the observers are taken one grid row at a time when rows are long; short
+    # rows are joined into one flat run of cells, from the first row's first
+    # observer to the last row's last, in blocks of up to SPAN cells, the cells
+    # of the run outside the observer columns masked off (every cell a masked
+    # one reads lies between what the first and the last observer read, so
+    # inside the grid)
+    first = r_lo * W + c_lo
+    last = (r_hi - 1) * W + c_hi
+    if c_hi - c_lo >= ROW_RUN:
+        span = c_hi - c_lo
+        step = W
+    else:
+        span = min(SPAN, last - first)
+        step = span
+    dT = dr * W + dc
+    act = np.empty(span, np.uint64)
+    ze = np.empty(span)
+    dz = np.empty(span)
+    alive = np.empty(span, np.uint8)
     n_dense = min(n, N_DENSE)
-    for r0 in range(r_lo, r_hi):
-        r1 = r0 + dr
-        base = r0 * W + c_lo
-        # every observer of the row against the first crossings, branch free;
+    for base in range(first, last, step):
+        nc = min(span, last - base)
+        # every observer of the block against the first crossings, branch free;
         # nodata ends give NaN and are never alive
         zo_row = hf[base:base + nc]
-        zt_row = hf[base + dr * W + dc:base + dr * W + dc + nc]
+        zt_row = hf[base + dT:base + dT + nc]
+        c = base % W
         for j in range(nc):
             zo = zo_row[j]
             zt = zt_row[j]
             ze[j] = zo + oh
             dz[j] = zt + th - kcurv * d2m - (zo + oh)
-            alive[j] = (zo == zo) & (zt == zt)
+            alive[j] = (zo == zo) & (zt == zt) & (c >= c_lo) & (c < c_hi)
+            c += 1
+            if c == W:
+                c = 0
         # ... and against the next ones while enough of the row still sees
         # its target: a dense pass costs less per test than a compacted one
         nalive = nc
@@ -146,7 +167,7 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             for q in range(best_p, n_dense, -1):
                 order[q] = order[q - 1]
             order[n_dense] = i
-        base1 = base + dr * W + dc
+        base1 = base + dT
         for m in range(nact):
             acc[base + act[m]] += 1
         if symmetric:

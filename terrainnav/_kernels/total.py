@@ -3,10 +3,11 @@
 ``los``: the observer/target pairs are enumerated offset by offset
 (:func:`los_count_offsets`).  For one offset ``(dr, dc)`` the crossings of the
 sight line (docs/visibility.md) are the same for every observer, so they are
-listed once and tested for a whole grid row of observers at a time: branch
-free over the whole row while at least a third of its observers still see
-their target, then over the survivors only, compacted after every crossing
-(the kernel of :mod:`.los_pairs`, counting instead of writing a pair matrix).
+listed once and tested for a block of observers at a time (a grid row, or
+several short rows joined): branch free over the whole block while at least
+a third of its observers still see their target, then over the survivors
+only, compacted after every crossing (the kernel of :mod:`.los_pairs`,
+counting instead of writing a pair matrix).
 When the observer and target heights are equal, the sight line from ``O`` to
 ``T`` is the one from ``T`` to ``O``: only the offsets of one half-plane are
 tested and each visible pair counts for both ends.
@@ -121,7 +122,7 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             f = ff[i]
             t = tt[i]
             e = thr[i]
-            s = 0
+            s = np.int64(0)
             for j in range(nc):
                 a = A[j]
                 z = a + f * (B[j] - a)
@@ -135,7 +136,7 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             p += 1
             if nalive == 0 or (p >= n_dense and nalive * DENSE_SHARE < nc):
                 break
-        nact = 0
+        nact = np.int64(0)
         if nalive > 0:
             for j in range(nc):
                 act[nact] = j
@@ -169,10 +170,10 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             order[n_dense] = i
         base1 = base + dT
         for m in range(nact):
-            acc[base + act[m]] += 1
+            acc[base + np.int64(act[m])] += 1
         if symmetric:
             for m in range(nact):
-                acc[base1 + act[m]] += 1
+                acc[base1 + np.int64(act[m])] += 1
 
 
 @njit(cache=True, parallel=True)

@@ -107,25 +107,29 @@ def range_ladder(size, ranges, oh=20.0, th=0.0):
         prev = (rng, c)
 
 
-def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50)):
+def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range=25, versus=True):
     import numba
 
     print(f"\n== total viewshed (terrainnav.coverage.cell_counts), {numba.get_num_threads()} threads ==")
-    for oh, th in ((20.0, 0.0), (20.0, 20.0)):
-        versus_gdal(gdal, 64, oh, th)
-    versus_gdal(gdal, 256, 20.0, 0.0, max_range=32, sample=2048)
-    ladder(sizes, 25)
+    if versus:
+        for oh, th in ((20.0, 0.0), (20.0, 20.0)):
+            versus_gdal(gdal, 64, oh, th)
+        versus_gdal(gdal, 256, 20.0, 0.0, max_range=32, sample=2048)
+    if sizes:
+        ladder(sizes, ladder_range)
     if ranges:
         range_ladder(256, ranges)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--ladder", default="128,256,512", help="sizes of the ladder (range 25 cells)")
+    p.add_argument("--ladder", default="128,256,512", help="sizes of the ladder ('' to skip)")
+    p.add_argument("--ladder-range", type=int, default=25, help="range (cells) of the size ladder")
     p.add_argument("--range-ladder", default="12,25,50", help="ranges on 256x256 ('' to skip)")
+    p.add_argument("--no-gdal", action="store_true", help="skip the comparisons with GDAL's loop")
     a = p.parse_args(argv)
-    section_total(import_gdal(), [int(s) for s in a.ladder.split(",")],
-                  [int(s) for s in a.range_ladder.split(",") if s])
+    section_total(import_gdal(), [int(s) for s in a.ladder.split(",") if s],
+                  [int(s) for s in a.range_ladder.split(",") if s], a.ladder_range, not a.no_gdal)
 
 
 if __name__ == "__main__":

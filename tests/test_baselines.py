@@ -93,8 +93,9 @@ def test_report_rewrites_the_blocks_of_reproduction_md_from_quick_runs(quick, tm
     copy.write_text(doc.read_text(encoding="utf-8"), encoding="utf-8")
     status = render(copy, runs)
     assert set(status) == set(BLOCKS)                      # every block the generator knows is in the document
-    assert status["table1"] == status["baselines"] == status["wall-times"] == "written"
-    assert status["table2"] == "missing procedural" and status["table4-code"] == "missing ablation-code"
+    assert status["table1"] == status["baselines"] == "written"
+    assert status["table2"] == status["wall-times"] == "missing procedural"
+    assert status["table4-code"] == "missing ablation-code"
     before, after = doc.read_text(encoding="utf-8"), copy.read_text(encoding="utf-8")
     strip = lambda t: re.sub(r"<!-- generated: ([\w-]+) .*?<!-- end generated: \1 -->", "", t, flags=re.S)  # noqa: E731
     assert strip(before) == strip(after)                   # nothing outside the blocks changed

@@ -36,6 +36,8 @@ RUNS = {
     "ablation-code": "terrainnav experiment ablation --preset code --out runs/ablation-code",
     "baselines": "terrainnav experiment baselines --out runs/baselines",
 }
+#: Run options named beside a run when it set them (they change what the table holds).
+_NOTED = ("trials", "rpp_limit")
 _BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w-]+) .*?-->\n)(?P<body>.*?)(<!-- end generated: (?P=name) -->)",
                     re.S)
 
@@ -161,7 +163,7 @@ BLOCKS = {
     "table4-paper": (("ablation",), sweep_block("ablation", ("sp", "lambda0", "lambda3", "lambda10"))),
     "table4-code": (("ablation-code",), sweep_block("ablation-code", ("sp", "lambda0", "lambda3", "lambda10"))),
     "baselines": (("baselines",), baselines),
-    "wall-times": ((), wall_times),
+    "wall-times": (tuple(RUNS), wall_times),     # the wall times of one whole set of runs
 }
 
 
@@ -171,7 +173,9 @@ def _provenance(runs, names) -> str:
         info = json.loads((runs[n] / "run.json").read_text())
         git = info.get("versions", {}).get("git") or "unknown commit"
         kind = "quick" if info.get("quick") else "full"
-        parts.append(f"`{RUNS[n]}` ({kind} run, seed {info['seed']}, {git}, {info['started_utc']})")
+        opts = info.get("options", {})
+        extra = "".join(f", {k}={opts[k]}" for k in _NOTED if opts.get(k) is not None)
+        parts.append(f"`{RUNS[n]}` ({kind} run, seed {info['seed']}{extra}, {git}, {info['started_utc']})")
     return "From " + "; ".join(parts) + "." if parts else ""
 
 
@@ -198,7 +202,7 @@ def render(doc, runs_dir, *, out=None) -> dict:
             status[name] = f"missing {missing[0]}"
             return m.group(0)
         body = fn(runs) + "\n"
-        prov = _provenance(runs, needs)
+        prov = _provenance(runs, needs) if name != "wall-times" else ""
         if prov:
             body += "\n" + prov + "\n"
         status[name] = "written"

@@ -3,7 +3,7 @@
 Same conventions as :mod:`.search`.  The *optimistic* policy walks the
 shortest path of its known graph (every edge not seen blocked), observes at
 each node it stands on, and replans when an edge of the rest of its path is
-seen blocked: the shortest-path agent of :mod:`terrainnav.planning.agents`.
+seen blocked: the shortest-path agent's rule.
 :func:`rollout_costs` plays it in each of ``K`` worlds from each of a few
 start nodes and returns what each walk costs.
 
@@ -12,8 +12,9 @@ in that world and not yet known blocked); what the walker sees at node ``v``
 is ``vis_idx[vis_ptr[v]:vis_ptr[v + 1]]`` (the edges that may be blocked,
 incident ones included).  Searches are A* on ``heur``, the exact distances to
 the target on the current known graph, admissible on every graph the walker
-comes to know (it only loses edges).  Paths are the index rule's
-(:func:`.search.search`), so a rollout is a pure function of its arguments.
+comes to know (it only loses edges); among equal-cost paths they keep
+:func:`.search.search`'s first (its ties, not Dijkstra's), so a rollout is a
+pure function of its arguments.
 """
 
 from __future__ import annotations

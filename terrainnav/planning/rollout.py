@@ -6,8 +6,9 @@ known changes).  At node ``x`` the agent moves to the neighbour ``u``
 minimising ``c(x, u) + mean_w R_w(u)``, where ``R_w(u)`` is the cost of the
 *optimistic policy* started at ``u`` in world ``w``: walk the known graph's
 shortest path, observe through the visibility sets at every node, replan
-when an edge of the rest of the path is seen blocked (the SP agent, played
-out by :func:`terrainnav._kernels.rollout.rollout_costs`).
+when an edge of the rest of the path is seen blocked (the SP agent's rule,
+played out by :func:`terrainnav._kernels.rollout.rollout_costs`, whose A*
+searches may break ties among equal-cost paths otherwise than ``sp``).
 
 ORO decides one step at a time: each plan is ``[x, u]``, so it plans at
 every node.  If ``u`` was already visited since what is known last changed

@@ -137,10 +137,17 @@ def expected_cost(s, spec_or_agent, worlds=None):
 
 
 INSTANCES = [("grid", k) for k in range(12)] + [("graph", k) for k in range(12)]
+#: 4 x 4 grids and 10-node graphs with four obstacles where RPP is measurably above optimal.
+HARDER = [("grid", 6), ("grid", 19), ("grid", 32), ("graph", 48)]
+HARDER_LIST = [("harder-" + k, s) for k, s in HARDER]
 
 
 def instance(kind, seed, **kw):
     return grid_instance(seed, **kw) if kind == "grid" else random_graph_instance(seed, **kw)
+
+
+def harder(kind, seed):
+    return instance(kind, seed, n_obstacles=4, **({"rows": 4, "cols": 4} if kind == "grid" else {}))
 
 
 # -- (a) equals brute force, and the missions realise it -------------------------------
@@ -166,6 +173,26 @@ def test_overlapping_obstacles_and_sure_ones_match_brute_force():
     assert expected_cost(s, agent)[0] == pytest.approx(agent.expected_cost, rel=1e-9)
 
 
+@pytest.mark.parametrize("kind,seed", INSTANCES[1::3] + HARDER_LIST)
+def test_pruning_keeps_every_value_and_route(kind, seed):
+    s = harder(kind[7:], seed) if kind.startswith("harder-") else instance(kind, seed, n_obstacles=4)
+    full, pruned = OptimalAgent(s, prune=False), OptimalAgent(s)
+    assert pruned.table.prune and not full.table.prune
+    assert pruned.table.n_states <= full.table.n_states
+    assert pruned.expected_cost == pytest.approx(full.expected_cost, rel=1e-12)
+    worlds = feasible_worlds(s)
+    assert expected_cost(s, pruned, worlds)[0] == pytest.approx(expected_cost(s, full, worlds)[0], rel=1e-12)
+
+
+def test_pruning_on_the_plateau_map_keeps_the_value_with_fewer_states():
+    from terrainnav.envs.plateau import plateau
+
+    s = plateau(n_chokepoints=8)
+    full, pruned = OptimalAgent(s, prune=False), OptimalAgent(s)
+    assert pruned.table.n_states < full.table.n_states
+    assert pruned.expected_cost == pytest.approx(full.expected_cost, rel=1e-12)
+
+
 def test_toy_explores_exactly_when_it_pays():
     # S=0 -1- 1 -1- G=3 over the uncertain edge 1-3; the sure way 0-2-3 costs 2d.
     for d, p in ((2.5, 0.5), (1.5, 0.5), (2.5, 0.9)):
@@ -180,15 +207,7 @@ def test_toy_explores_exactly_when_it_pays():
 AGENTS = ("sp", "lambda=1", "lambda=3", "rpp")
 
 
-#: 4 x 4 grids and 10-node graphs with four obstacles where RPP is measurably above optimal.
-HARDER = [("grid", 6), ("grid", 19), ("grid", 32), ("graph", 48)]
-
-
-def harder(kind, seed):
-    return instance(kind, seed, n_obstacles=4, **({"rows": 4, "cols": 4} if kind == "grid" else {}))
-
-
-@pytest.mark.parametrize("kind,seed", INSTANCES + [("harder-" + k, s) for k, s in HARDER])
+@pytest.mark.parametrize("kind,seed", INSTANCES + HARDER_LIST)
 def test_no_deterministic_agent_beats_optimal_in_expectation(kind, seed):
     if kind.startswith("harder-"):
         s = harder(kind[7:], seed)

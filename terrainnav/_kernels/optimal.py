@@ -25,116 +25,47 @@ V_K(u)`` for a non-trigger ``u``, 0 at the goal, and for a trigger the
 expectation over what ``u`` reveals of ``V_K'(u)`` in the (strictly more
 informed) successor state ``K'``.  For one state that is a shortest-path
 problem: a reverse Dijkstra seeded at the goal and at the triggers
-(:func:`solve_one`).
+(:func:`solve_one`).  Both passes drop the triggers that cannot start an
+optimal route (``optimal_search.keep_triggers``) when ``prune`` is set.
+
+The graph comes as ``indptr, indices, cost, edge_id`` (forward CSR) and
+``rptr, rtail, rcost, redge`` (the arcs entering each node: tail, cost, edge).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-INF = math.inf
+from .optimal_search import INF, consistent, find, keep_triggers, outcomes, pop, push, region, walkable
+
 #: A state's key is ``a << SHIFT | b``, so at most SHIFT classes.
 SHIFT = 31
 
 
 @njit(cache=True, nogil=True)
-def _walkable(c, a, b):
-    if c == -1:
-        return True
-    if c < 0:
-        return False
-    bit = np.int64(1) << c
-    return (a & bit) != 0 and (b & bit) == 0
-
-
-@njit(cache=True, nogil=True)
-def _find(arr, lo, hi, x):
-    """Index of ``x`` in the sorted slice ``arr[lo:hi]``, or -1."""
-    end = hi
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if arr[mid] < x:
-            lo = mid + 1
-        else:
-            hi = mid
-    if lo < end and arr[lo] == x:
-        return lo
-    return -1
-
-
-@njit(cache=True, nogil=True)
-def region(indptr, indices, edge_id, ecls, ncls, goal, a, b, srcs, mark, trg, stamp, queue, trig):
-    """Nodes reachable from ``srcs`` in state ``(a, b)`` without passing a trigger.
-
-    Marks every node met with ``mark[v] = stamp`` and the triggers also with
-    ``trg[v] = stamp``; writes the non-trigger nodes (sources and goal
-    included) to ``queue`` and the triggers to ``trig``.  Returns their counts.
-    """
-    nq = 0
-    nt = 0
-    for i in range(len(srcs)):
-        s = srcs[i]
-        if mark[s] != stamp:
-            mark[s] = stamp
-            queue[nq] = s
-            nq += 1
-    h = 0
-    while h < nq:
-        x = queue[h]
-        h += 1
-        if x == goal:
-            continue
-        for k in range(indptr[x], indptr[x + 1]):
-            if not _walkable(ecls[edge_id[k]], a, b):
-                continue
-            y = indices[k]
-            if mark[y] == stamp:
-                continue
-            mark[y] = stamp
-            if y != goal and (ncls[y] & ~a) != 0:
-                trg[y] = stamp
-                trig[nt] = y
-                nt += 1
-            else:
-                queue[nq] = y
-                nq += 1
-    return nq, nt
-
-
-@njit(cache=True, nogil=True)
-def consistent(wstat, a, b, out):
-    """Write the indices of the worlds consistent with ``(a, b)`` to ``out``; return how many."""
-    n = 0
-    for w in range(len(wstat)):
-        if (wstat[w] & a) == b:
-            out[n] = w
-            n += 1
-    return n
-
-
-@njit(cache=True, nogil=True)
-def outcomes(wstat, wprob, ys, r, okey, omass):
-    """The distinct ``wstat & r`` over the worlds ``ys`` (sorted) and their weights; returns how many."""
-    ny = len(ys)
-    tmp = np.empty(ny, dtype=np.int64)
-    for i in range(ny):
-        tmp[i] = wstat[ys[i]] & r
-    idx = np.argsort(tmp, kind="mergesort")
-    k = -1
-    last = np.int64(0)
-    for i in range(ny):
-        key = tmp[idx[i]]
-        if k < 0 or key != last:
-            k += 1
-            okey[k] = key
-            omass[k] = 0.0
-            last = key
-        omass[k] += wprob[ys[idx[i]]]
-    return k + 1
+def _kept(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, goal, prune, a, b, wstat, ys,
+          srcs, mark, trg, stamp, trig, nt, dsure, dopt, dfw, hk, hv, keep):
+    """Reorder ``trig[:nt]``: the triggers :func:`keep_triggers` keeps first (all without ``prune``),
+    then the others, each part in its order; return how many are kept."""
+    if not prune or len(ys) == 0:
+        return nt
+    anyb = np.int64(0)
+    allb = np.int64(-1)
+    for i in range(len(ys)):
+        anyb |= wstat[ys[i]]
+        allb &= wstat[ys[i]]
+    keep_triggers(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, goal, a, b, anyb, allb,
+                  srcs, mark, trg, stamp, trig, nt, dsure, dopt, dfw, hk, hv, keep)
+    dropped = trig[:nt][~keep[:nt]].copy()
+    m = 0
+    for i in range(nt):
+        if keep[i]:
+            trig[m] = trig[i]
+            m += 1
+    trig[m:nt] = dropped
+    return m
 
 
 @njit(cache=True, nogil=True)
@@ -154,7 +85,8 @@ def _grow(a, n):
 
 
 @njit(cache=True)
-def discover(indptr, indices, edge_id, ecls, ncls, goal, wstat, wprob, root_a, root_b, root_node, max_states):
+def discover(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, prune, wstat, wprob,
+             root_a, root_b, root_node, max_states):
     """Every knowledge state reachable from the roots, each with its entry nodes.
 
     The roots are states ``(root_a[i], root_b[i])`` entered at ``root_node``.
@@ -167,7 +99,8 @@ def discover(indptr, indices, edge_id, ecls, ncls, goal, wstat, wprob, root_a, r
     Returns ``(n_states, a, b, entry_ptr, entry_node)`` with states in the
     order found and each state's entry nodes sorted and unique; when more
     than ``max_states`` states exist, stops and returns ``n_states =
-    max_states + 1`` and empty arrays.
+    max_states + 1`` and empty arrays.  Allocates its outputs (their sizes
+    are known only at the end).
     """
     n = len(indptr) - 1
     table = Dict.empty(key_type=types.int64, value_type=types.int64)
@@ -211,6 +144,12 @@ def discover(indptr, indices, edge_id, ecls, ncls, goal, wstat, wprob, root_a, r
     ys = np.empty(len(wstat), dtype=np.int64)
     okey = np.empty(len(wstat), dtype=np.int64)
     omass = np.empty(len(wstat), dtype=np.float64)
+    dsure = np.empty(n)
+    dopt = np.empty(n)
+    dfw = np.empty(n)
+    keep = np.ones(n, dtype=np.bool_)
+    hk = np.empty(len(indices) + n + 1)
+    hv = np.empty(len(indices) + n + 1, dtype=np.int64)
     for lev in range(SHIFT + 2):
         s = lhead[lev]
         while s >= 0:
@@ -230,6 +169,9 @@ def discover(indptr, indices, edge_id, ecls, ncls, goal, wstat, wprob, root_a, r
                             queue, trig)
             if nt > 0:
                 ny = consistent(wstat, a, b, ys)
+                nt = _kept(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, goal, prune, a, b,
+                           wstat, ys[:ny], srcs[:k], mark, trg, stamp, trig, nt, dsure, dopt, dfw, hk, hv, keep)
+            if nt > 0:
                 rr = np.empty(nt, dtype=np.int64)
                 for i in range(nt):
                     rr[i] = ncls[trig[i]] & ~a
@@ -302,61 +244,31 @@ def discover(indptr, indices, edge_id, ecls, ncls, goal, wstat, wprob, root_a, r
 
 
 @njit(cache=True, nogil=True)
-def _push(hk, hv, size, key, val):
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        if hk[p] <= key:
-            break
-        hk[i] = hk[p]
-        hv[i] = hv[p]
-        i = p
-    hk[i] = key
-    hv[i] = val
-    return size + 1
-
-
-@njit(cache=True, nogil=True)
-def _pop(hk, hv, size):
-    key, val = hk[0], hv[0]
-    size -= 1
-    lk, lv = hk[size], hv[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and hk[c + 1] < hk[c]:
-            c += 1
-        if hk[c] >= lk:
-            break
-        hk[i] = hk[c]
-        hv[i] = hv[c]
-        i = c
-    if size > 0:
-        hk[i] = lk
-        hv[i] = lv
-    return key, val, size
-
-
-@njit(cache=True, nogil=True)
-def solve_one(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, wstat, wprob,
+def solve_one(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, prune, wstat, wprob,
               keys, eptr, enode, evalue, a, b, srcs, mark, trg, stamp, queue, trig, ys, okey, omass,
-              dist, nxt, hk, hv):
+              dist, nxt, hk, hv, dsure, dopt, dfw, keep):
     """``V_K`` on the region of ``srcs`` in state ``K = (a, b)``: ``dist`` and the next node ``nxt``.
 
     ``keys`` are the sorted state keys, ``eptr``/``enode``/``evalue`` each
     state's entry nodes (sorted) and their values, filled for every state
     more informed than ``K``.  ``dist`` must be ``inf`` and ``nxt`` -1 on
-    entry; the caller resets ``queue[:nq]`` and ``trig[:nt]`` afterwards.
+    entry; the caller resets ``queue[:nq]`` and ``trig[:nt]`` afterwards
+    (``trig`` holds every trigger of the region, kept or not).
     Returns ``(nq, nt, missing)``, ``missing`` counting triggers whose
     successor state or entry is not in the table (their seed stays ``inf``).
     """
     nq, nt = region(indptr, indices, edge_id, ecls, ncls, goal, a, b, srcs, mark, trg, stamp, queue, trig)
     missing = 0
     size = 0
+    ny = consistent(wstat, a, b, ys) if nt > 0 else 0
+    # the kept triggers come first in trig, the dropped ones after them (seeds left at inf)
+    kt = nt
     if nt > 0:
-        ny = consistent(wstat, a, b, ys)
+        kt = _kept(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, goal, prune, a, b, wstat,
+                   ys[:ny], srcs, mark, trg, stamp, trig, nt, dsure, dopt, dfw, hk, hv, keep)
+    if kt > 0:
+        nt0 = nt
+        nt = kt
         rr = np.empty(nt, dtype=np.int64)
         for i in range(nt):
             rr[i] = ncls[trig[i]] & ~a
@@ -372,14 +284,14 @@ def solve_one(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, g
             tot = 0.0
             for o in range(no):
                 tot += omass[o]
-                ot[o] = _find(keys, 0, len(keys), ((a | r) << SHIFT) | (b | okey[o]))
+                ot[o] = find(keys, 0, len(keys), ((a | r) << SHIFT) | (b | okey[o]))
             for q in range(i, i2):
                 y = trig[idx[q]]
                 w = 0.0 if no > 0 else INF
                 missing += 1 if no == 0 else 0
                 for o in range(no):
                     t = ot[o]
-                    j = -1 if t < 0 else _find(enode, eptr[t], eptr[t + 1], y)
+                    j = -1 if t < 0 else find(enode, eptr[t], eptr[t + 1], y)
                     if j < 0:
                         missing += 1
                         w = INF
@@ -387,31 +299,32 @@ def solve_one(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, g
                     w += omass[o] / tot * evalue[j]
                 if w < INF:
                     dist[y] = w
-                    size = _push(hk, hv, size, w, y)
+                    size = push(hk, hv, size, w, y)
             i = i2
+        nt = nt0
     if mark[goal] == stamp:
         dist[goal] = 0.0
-        size = _push(hk, hv, size, 0.0, goal)
+        size = push(hk, hv, size, 0.0, goal)
     while size > 0:
-        d, x, size = _pop(hk, hv, size)
+        d, x, size = pop(hk, hv, size)
         if d > dist[x]:
             continue
         for k in range(rptr[x], rptr[x + 1]):
             v = rtail[k]
             if mark[v] != stamp or trg[v] == stamp or v == goal:
                 continue
-            if not _walkable(ecls[redge[k]], a, b):
+            if not walkable(ecls[redge[k]], a, b):
                 continue
             nd = d + rcost[k]
             if nd < dist[v]:
                 dist[v] = nd
                 nxt[v] = x
-                size = _push(hk, hv, size, nd, v)
+                size = push(hk, hv, size, nd, v)
     return nq, nt, missing
 
 
 @njit(cache=True)
-def solve_all(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, wstat, wprob,
+def solve_all(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, prune, wstat, wprob,
               keys, eptr, enode, order):
     """The value of every state at each of its entry nodes, states taken in ``order``
     (most informed first).  Returns ``(evalue, missing)``."""
@@ -428,15 +341,19 @@ def solve_all(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, g
     nxt = np.full(n, -1, dtype=np.int64)
     hk = np.empty(len(indices) + n + 1, dtype=np.float64)
     hv = np.empty(len(indices) + n + 1, dtype=np.int64)
+    dsure = np.empty(n)
+    dopt = np.empty(n)
+    dfw = np.empty(n)
+    keep = np.ones(n, dtype=np.bool_)
     missing = 0
     for i in range(len(order)):
         s = order[i]
         a = keys[s] >> SHIFT
         b = keys[s] & ((np.int64(1) << SHIFT) - 1)
         srcs = enode[eptr[s]:eptr[s + 1]]
-        nq, nt, miss = solve_one(indptr, indices, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal,
-                                 wstat, wprob, keys, eptr, enode, evalue, a, b, srcs, mark, trg, i + 1,
-                                 queue, trig, ys, okey, omass, dist, nxt, hk, hv)
+        nq, nt, miss = solve_one(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal,
+                                 prune, wstat, wprob, keys, eptr, enode, evalue, a, b, srcs, mark, trg, i + 1,
+                                 queue, trig, ys, okey, omass, dist, nxt, hk, hv, dsure, dopt, dfw, keep)
         missing += miss
         for j in range(eptr[s], eptr[s + 1]):
             evalue[j] = dist[enode[j]]

@@ -55,6 +55,9 @@ class OptimalAgent(Agent):
     max_states : int
         Refuse (:class:`~terrainnav.errors.InvalidParameterError`) a policy of
         more knowledge states.
+    prune : bool
+        Skip the states no optimal route can reach (same values, fewer
+        states; see :class:`~terrainnav.planning.optimal_table.PolicyTable`).
 
     >>> from terrainnav.graph import Graph
     >>> from terrainnav.visibility import Visibility
@@ -67,8 +70,11 @@ class OptimalAgent(Agent):
 
     name = "optimal"
 
-    def __init__(self, scenario=None, *, max_states: int = DEFAULT_MAX_STATES):
+    def __init__(self, scenario=None, *, max_states: int = DEFAULT_MAX_STATES, prune: bool = True):
         self.max_states = check_max_states(max_states)
+        if not isinstance(prune, (bool, np.bool_)):
+            raise InvalidParameterError(f"prune must be true or false, got {prune!r}")
+        self.prune = bool(prune)
         self._table = None
         self._fresh = False
         self._extra = None
@@ -84,7 +90,7 @@ class OptimalAgent(Agent):
             f"OptimalAgent({t.n_uncertain} uncertain obstacles, {t.n_states:,} states)"
 
     def _build(self, scenario):
-        self._table = PolicyTable(scenario, max_states=self.max_states)
+        self._table = PolicyTable(scenario, max_states=self.max_states, prune=self.prune)
         self._fresh = True
 
     @property
@@ -145,7 +151,8 @@ class OptimalAgent(Agent):
                         break
             if res is None:
                 table = PolicyTable(s, target=target, root=int(knowledge.node),
-                                    known=self._table.state_of(knowledge), max_states=self.max_states)
+                                    known=self._table.state_of(knowledge), max_states=self.max_states,
+                                    prune=self.prune)
                 self._extra = table
                 info["rooted_ms"] = table.build_ms
                 res = self._decide(table, knowledge) if table.n_worlds else None

@@ -35,8 +35,9 @@ import time
 import numpy as np
 
 from .._kernels import optimal as K
+from .._kernels import optimal_search as S
 from ..errors import InvalidParameterError
-from .worlds import WorldModel, _reverse_arcs, world_distances
+from .worlds import WorldModel, _reverse_arcs
 
 #: Default limit of knowledge states (3**12 = 531,441 fits: twelve obstacles seen one at a time).
 DEFAULT_MAX_STATES = 1_000_000
@@ -80,6 +81,12 @@ class PolicyTable:
     max_states : int
         Refuse (:class:`~terrainnav.errors.InvalidParameterError`) a table of
         more knowledge states.
+    prune : bool
+        Drop the triggers that cannot start an optimal route (the sure route
+        bounds the value above, the optimistic distance the cost from a
+        trigger below; ``terrainnav._kernels.optimal_search``); the values
+        are the same either way.  Needs every node to see its own edges
+        (as every ``Visibility`` constructor makes it), else it is off.
 
     Attributes
     ----------
@@ -91,7 +98,8 @@ class PolicyTable:
     build_ms, discover_ms, solve_ms : float
     """
 
-    def __init__(self, scenario, *, target=None, root=None, known=(0, 0), max_states=DEFAULT_MAX_STATES):
+    def __init__(self, scenario, *, target=None, root=None, known=(0, 0), max_states=DEFAULT_MAX_STATES,
+                 prune=True):
         t0 = time.perf_counter()
         g = scenario.graph
         self.scenario = scenario
@@ -118,16 +126,22 @@ class PolicyTable:
             wstat |= ((worlds & cb) != 0).astype(np.int64) << c
         a0, b0 = (int(x) for x in known)
         keep = (wstat & a0) == b0
-        d = world_distances(g, self.target, worlds[keep], model.edge_bits, always_blocked=model.always_blocked,
-                            columns=np.array([self.root]))
-        sup = np.flatnonzero(keep)[np.isfinite(d[:, 0])]
+        cand = worlds[keep]
+        ok = np.zeros(len(cand), dtype=bool)
+        S.reaches(g.indptr, g.indices, g.edge_id, model.edge_bits, model.always_blocked, cand, self.root,
+                  self.target, ok)
+        sup = cand[ok]
         self.wstat = np.ascontiguousarray(wstat[sup])
         self.wprob = np.ascontiguousarray(model.prob[sup])
         self.n_worlds = len(sup)
         tail, head, cost, edge = _reverse_arcs(g)
         self._rev = (np.searchsorted(tail, np.arange(g.n_nodes + 1)).astype(np.int64), np.ascontiguousarray(head),
                      np.ascontiguousarray(cost), np.ascontiguousarray(edge))
-        self._fwd = (g.indptr, g.indices, g.edge_id)
+        self._fwd = (g.indptr, g.indices, g.cost, g.edge_id)
+        arc_cls = ecls[g.edge_id]
+        unc = arc_cls >= 0
+        sees_own = ((self.ncls[g.tails[unc]] >> arc_cls[unc]) & 1) == 1
+        self.prune = bool(prune) and bool(sees_own.all())
         self.keys = np.empty(0, np.int64)
         self.eptr = np.zeros(1, np.int64)
         self.enode = np.empty(0, np.int64)
@@ -142,7 +156,8 @@ class PolicyTable:
                           trig=np.empty(n, np.int64), ys=np.empty(max(self.n_worlds, 1), np.int64),
                           okey=np.empty(max(self.n_worlds, 1), np.int64),
                           omass=np.empty(max(self.n_worlds, 1)), dist=np.full(n, np.inf),
-                          nxt=np.full(n, -1, np.int64), hk=np.empty(arcs + n + 1), hv=np.empty(arcs + n + 1, np.int64))
+                          nxt=np.full(n, -1, np.int64), hk=np.empty(arcs + n + 1), hv=np.empty(arcs + n + 1, np.int64),
+                          dsure=np.empty(n), dopt=np.empty(n), dfw=np.empty(n), keep=np.ones(n, bool))
         self._stamp = 0
         self.build_ms = (time.perf_counter() - t0) * 1e3
 
@@ -158,8 +173,8 @@ class PolicyTable:
     def _build(self, a0, b0, max_states):
         t0 = time.perf_counter()
         ra, rb, rp = self._root_states(a0, b0)
-        ns, sa, sb, ptr, node = K.discover(*self._fwd, self.ecls, self.ncls, self.target, self.wstat, self.wprob,
-                                           ra, rb, self.root, max_states)
+        ns, sa, sb, ptr, node = K.discover(*self._fwd, *self._rev, self.ecls, self.ncls, self.target, self.prune,
+                                           self.wstat, self.wprob, ra, rb, self.root, max_states)
         if ns > max_states:
             raise InvalidParameterError(limit_message(ns, max_states, self.n_uncertain, self.n_classes))
         keys = (sa << K.SHIFT) | sb
@@ -172,8 +187,8 @@ class PolicyTable:
         t1 = time.perf_counter()
         self.discover_ms = (t1 - t0) * 1e3
         order = np.argsort(-_popcount(self.keys >> K.SHIFT), kind="stable")
-        self.evalue, missing = K.solve_all(*self._fwd, *self._rev, self.ecls, self.ncls, self.target, self.wstat,
-                                           self.wprob, self.keys, self.eptr, self.enode, order)
+        self.evalue, missing = K.solve_all(*self._fwd, *self._rev, self.ecls, self.ncls, self.target, self.prune,
+                                           self.wstat, self.wprob, self.keys, self.eptr, self.enode, order)
         if missing:
             raise RuntimeError(f"optimal policy table is inconsistent: {missing} successor values missing")
         self.solve_ms = (time.perf_counter() - t1) * 1e3
@@ -211,11 +226,6 @@ class PolicyTable:
         mass = np.bincount(inv.ravel(), weights=self.wprob[ok])
         return a | r, b | int(okey[int(np.argmax(mass))])
 
-    def has(self, a, b) -> bool:
-        key = (int(a) << K.SHIFT) | int(b)
-        i = int(np.searchsorted(self.keys, key))
-        return i < len(self.keys) and int(self.keys[i]) == key
-
     def value(self, a, b, v) -> float:
         """The stored value of state ``(a, b)`` at its entry node ``v`` (``nan`` when not stored)."""
         key = (int(a) << K.SHIFT) | int(b)
@@ -229,21 +239,29 @@ class PolicyTable:
     def decide(self, a, b, v):
         """The optimal route from ``v`` in state ``(a, b)``: ``(path, value)``.
 
-        The path ends at the first node that reveals something new, or at the
-        target; ``value`` is the expected cost-to-go.  Returns ``None`` when
-        the table cannot answer (the state is not in it, or a successor's
-        value is missing), and ``(None, inf)`` when the target is out of reach.
+        ``v`` must be an entry node of the state (where its last observation
+        was made).  The path ends at the first node that reveals something
+        new, or at the target; ``value`` is the expected cost-to-go.  Returns
+        ``None`` when the table cannot answer (the state is not in it, ``v``
+        is not one of its entries, or a successor's value is missing), and
+        ``(None, inf)`` when the target is out of reach.
         """
-        if not self.has(a, b):
+        key = (int(a) << K.SHIFT) | int(b)
+        t = int(np.searchsorted(self.keys, key))
+        if t >= len(self.keys) or int(self.keys[t]) != key:
+            return None
+        srcs = self.enode[self.eptr[t]:self.eptr[t + 1]]
+        i = int(np.searchsorted(srcs, v))
+        if i >= len(srcs) or int(srcs[i]) != v:
             return None
         w = self._work
         self._stamp += 1
         stamp = self._stamp
-        nq, nt, missing = K.solve_one(*self._fwd, *self._rev, self.ecls, self.ncls, self.target, self.wstat,
-                                      self.wprob, self.keys, self.eptr, self.enode, self.evalue, np.int64(a),
-                                      np.int64(b), np.array([v], np.int64), w["mark"], w["trg"], stamp,
-                                      w["queue"], w["trig"], w["ys"], w["okey"], w["omass"], w["dist"],
-                                      w["nxt"], w["hk"], w["hv"])
+        nq, nt, missing = K.solve_one(*self._fwd, *self._rev, self.ecls, self.ncls, self.target, self.prune,
+                                      self.wstat, self.wprob, self.keys, self.eptr, self.enode, self.evalue,
+                                      np.int64(a), np.int64(b), srcs, w["mark"], w["trg"], stamp, w["queue"],
+                                      w["trig"], w["ys"], w["okey"], w["omass"], w["dist"], w["nxt"], w["hk"],
+                                      w["hv"], w["dsure"], w["dopt"], w["dfw"], w["keep"])
         try:
             if missing:
                 return None

@@ -56,7 +56,7 @@ def random_scenario(seed):
         g = random_graph(rng)
     lists = [rng.choice(g.n_edges, size=int(rng.integers(0, min(6, g.n_edges) + 1)), replace=False)
              for _ in range(g.n_nodes)]
-    obst = tuple(Obstacle(rng.choice(g.n_edges, size=int(rng.integers(1, 3)), replace=False), 0.5)
+    obst = tuple(Obstacle(rng.choice(g.n_edges, size=min(int(rng.integers(1, 3)), g.n_edges), replace=False), 0.5)
                  for _ in range(int(rng.integers(0, 4))))
     start, goal = rng.choice(g.n_nodes, 2, replace=False).tolist()
     wps = random_tour(rng, g.n_nodes, start, goal, int(rng.integers(1, 5)))

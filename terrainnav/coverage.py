@@ -119,7 +119,9 @@ def _los_counts(s, progress, memory_limit):
     dtype = np.int32 if n < 2**31 else np.int64
     check_memory(TASKS * n * np.dtype(dtype).itemsize + 16 * n, f"a total viewshed of {s.H}x{s.W} cells "
                  f"({TASKS} count rows)", limit=memory_limit)
-    offs = s.offsets(symmetric)
+    # one half-plane of offsets: with equal heights a visible pair counts for
+    # both cells, otherwise both directions are tested on the same crossings
+    offs = s.offsets(True)
     acc = np.zeros((TASKS, n), dtype=dtype)
     bar = _bar(len(offs), "total viewshed (los)", progress)
     step = max(TASKS, -(-len(offs) // _CHUNKS), _CALL_PAIRS // n)
@@ -127,7 +129,7 @@ def _los_counts(s, progress, memory_limit):
         for a in range(0, len(offs), step):
             chunk = offs[a:a + step]
             los_count_offsets(s.h, chunk, m.observer_height, m.target_height, s.tol, s.kc, s.cs2[0], s.cs2[1],
-                              symmetric, acc)
+                              symmetric, not symmetric, acc)
             if bar is not None:
                 bar.update(len(chunk))
     finally:

@@ -10,7 +10,9 @@ only, compacted after every crossing (the kernel of :mod:`.los_pairs`,
 counting instead of writing a pair matrix).
 When the observer and target heights are equal, the sight line from ``O`` to
 ``T`` is the one from ``T`` to ``O``: only the offsets of one half-plane are
-tested and each visible pair counts for both ends.
+tested and each visible pair counts for both ends.  When they differ, the
+same half-plane is walked and each crossing, loaded and interpolated once, is
+tested against both sight lines.
 
 Work: one crossing test per (pair, crossing visited), so O(N R^2 c) for N
 cells, range R cells and c crossings visited per pair (c is 1-3 for a hidden
@@ -42,8 +44,13 @@ ROW_RUN = 64
 
 
 @njit(cache=True, nogil=True)
-def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
-    """Add 1 to ``acc[O]`` (and ``acc[T]`` when ``symmetric``) for every visible pair ``(O, O + (dr, dc))``."""
+def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, two_way, acc):
+    """Add 1 to ``acc[O]`` for every visible pair ``(O, T = O + (dr, dc))``.
+
+    With ``symmetric`` (equal heights) a visible pair also adds 1 to
+    ``acc[T]``; with ``two_way`` (unequal heights) the sight line from ``T``
+    to ``O`` is tested too, on the same crossings, and adds 1 to ``acc[T]``.
+    """
     H, W = h.shape
     adr = abs(dr)
     adc = abs(dc)
@@ -59,7 +66,7 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             for c0 in range(c_lo, c_hi):
                 if h[r0, c0] == h[r0, c0] and h[r1, c0 + dc] == h[r1, c0 + dc]:
                     acc[r0 * W + c0] += 1
-                    if symmetric:
+                    if symmetric or two_way:
                         acc[r1 * W + c0 + dc] += 1
         return
     ra, ca, rb, cb, ff, tt, thr, order = offset_crossings(dr, dc, tol, kcurv, d2m)
@@ -88,10 +95,25 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
         span = min(SPAN, last - first)
         step = span
     dT = dr * W + dc
+    if two_way:
+        # the same crossings seen from the target's end: t and threshold as
+        # the offset (-dr, -dc) lists them (distance order reversed; crossings
+        # tied in distance share their one cell)
+        _, _, _, _, _, tt_b, thr_b, _ = offset_crossings(-dr, -dc, tol, kcurv, d2m)
+        tt2 = tt_b[::-1].copy()
+        thr2 = thr_b[::-1].copy()
+    else:
+        tt2 = tt
+        thr2 = thr
     act = np.empty(span, np.uint64)
     ze = np.empty(span)
     dz = np.empty(span)
     alive = np.empty(span, np.uint8)
+    s2 = span if two_way else 0
+    act2 = np.empty(s2, np.uint64)
+    ze2 = np.empty(s2)
+    dz2 = np.empty(s2)
+    alive2 = np.empty(s2, np.uint8)
     n_dense = min(n, N_DENSE)
     for base in range(first, last, step):
         nc = min(span, last - base)
@@ -109,9 +131,16 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             c += 1
             if c == W:
                 c = 0
+        if two_way:
+            for j in range(nc):
+                zo = zo_row[j]
+                zt = zt_row[j]
+                ze2[j] = zt + oh
+                dz2[j] = zo + th - kcurv * d2m - (zt + oh)
+                alive2[j] = alive[j]
         # ... and against the next ones while enough of the row still sees
         # its target: a dense pass costs less per test than a compacted one
-        nalive = nc
+        nalive = nc * (2 if two_way else 1)
         best_p = n_dense
         best_n = 0
         p = 0
@@ -123,46 +152,49 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
             t = tt[i]
             e = thr[i]
             s = np.int64(0)
-            for j in range(nc):
-                a = A[j]
-                z = a + f * (B[j] - a)
-                v = alive[j] & np.uint8(not (z > ze[j] + t * dz[j] + e))
-                alive[j] = v
-                s += v
+            if two_way:
+                t2 = tt2[i]
+                e2 = thr2[i]
+                for j in range(nc):
+                    a = A[j]
+                    z = a + f * (B[j] - a)
+                    v = alive[j] & np.uint8(not (z > ze[j] + t * dz[j] + e))
+                    v2 = alive2[j] & np.uint8(not (z > ze2[j] + t2 * dz2[j] + e2))
+                    alive[j] = v
+                    alive2[j] = v2
+                    s += v + v2
+            else:
+                for j in range(nc):
+                    a = A[j]
+                    z = a + f * (B[j] - a)
+                    v = alive[j] & np.uint8(not (z > ze[j] + t * dz[j] + e))
+                    alive[j] = v
+                    s += v
             if p >= n_dense and nalive - s > best_n:
                 best_n = nalive - s
                 best_p = p
             nalive = s
             p += 1
-            if nalive == 0 or (p >= n_dense and nalive * DENSE_SHARE < nc):
+            if nalive == 0 or (p >= n_dense and nalive * DENSE_SHARE < nc * (2 if two_way else 1)):
                 break
         nact = np.int64(0)
+        nact2 = np.int64(0)
         if nalive > 0:
             for j in range(nc):
                 act[nact] = j
                 nact += alive[j]
+            if two_way:
+                for j in range(nc):
+                    act2[nact2] = j
+                    nact2 += alive2[j]
         # the survivors against the other crossings, compacted after each.  The
-        # crossing that hid the most targets of this row is tried first among
-        # them in the next row: speed only, never the answer
-        while p < n and nact > 0:
-            i = order[p]
-            A = hf[base + oa[i]:base + oa[i] + nc]
-            B = hf[base + ob[i]:base + ob[i] + nc]
-            f = ff[i]
-            t = tt[i]
-            e = thr[i]
-            m2 = 0
-            for m in range(nact):
-                j = act[m]
-                a = A[j]
-                z = a + f * (B[j] - a)
-                act[m2] = j
-                m2 += not (z > ze[j] + t * dz[j] + e)
-            if nact - m2 > best_n:
-                best_n = nact - m2
-                best_p = p
-            nact = m2
-            p += 1
+        # crossing that hid the most targets of this block is tried first among
+        # them in the next block: speed only, never the answer
+        nact, best_p, best_n = _compact(hf, base, nc, oa, ob, ff, tt, thr, order, p, act, nact, ze, dz,
+                                        best_p, best_n)
+        if two_way:
+            nact2, best_p, best_n = _compact(hf, base, nc, oa, ob, ff, tt2, thr2, order, p, act2, nact2, ze2,
+                                             dz2, best_p, best_n)
         if best_p > n_dense:
             i = order[best_p]
             for q in range(best_p, n_dense, -1):
@@ -174,23 +206,57 @@ def _count_offset(h, dr, dc, oh, th, tol, kcurv, d2m, symmetric, acc):
         if symmetric:
             for m in range(nact):
                 acc[base1 + np.int64(act[m])] += 1
+        for m in range(nact2):
+            acc[base1 + np.int64(act2[m])] += 1
+
+
+@njit(cache=True, nogil=True)
+def _compact(hf, base, nc, oa, ob, ff, tt, thr, order, p, act, nact, ze, dz, best_p, best_n):
+    """The survivors ``act[:nact]`` of a block against the crossings ``order[p:]``, compacted after each.
+
+    Returns the survivors left and the crossing (and its count) that hid the
+    most of them, if more than ``best_n``.
+    """
+    n = len(order)
+    while p < n and nact > 0:
+        i = order[p]
+        A = hf[base + oa[i]:base + oa[i] + nc]
+        B = hf[base + ob[i]:base + ob[i] + nc]
+        f = ff[i]
+        t = tt[i]
+        e = thr[i]
+        m2 = 0
+        for m in range(nact):
+            j = act[m]
+            a = A[j]
+            z = a + f * (B[j] - a)
+            act[m2] = j
+            m2 += not (z > ze[j] + t * dz[j] + e)
+        if nact - m2 > best_n:
+            best_n = nact - m2
+            best_p = p
+        nact = m2
+        p += 1
+    return nact, best_p, best_n
 
 
 @njit(cache=True, parallel=True)
-def los_count_offsets(h, offs, oh, th, tol, kcurv, csr2, csc2, symmetric, acc):
+def los_count_offsets(h, offs, oh, th, tol, kcurv, csr2, csc2, symmetric, two_way, acc):
     """Visible pairs of the offsets ``offs`` (int64, (K, 2)) added into ``acc`` (int32/int64, (T, H*W)).
 
     Task ``t`` takes every ``T``-th offset and adds into ``acc[t]`` only; the
-    caller sums the rows.  Offsets must already be within range; with
-    ``symmetric`` (equal observer and target heights) pass one half-plane of
-    offsets, each visible pair then counting for both of its cells.
+    caller sums the rows.  Offsets must already be within range.  With
+    ``symmetric`` (equal observer and target heights) or ``two_way`` (both
+    directions of each pair tested together) pass one half-plane of offsets;
+    otherwise every offset is one direction only.
     """
     n_task = acc.shape[0]
     for task in prange(n_task):
         for o in range(task, offs.shape[0], n_task):
             dr = offs[o, 0]
             dc = offs[o, 1]
-            _count_offset(h, dr, dc, oh, th, tol, kcurv, dr * dr * csr2 + dc * dc * csc2, symmetric, acc[task])
+            _count_offset(h, dr, dc, oh, th, tol, kcurv, dr * dr * csr2 + dc * dc * csc2, symmetric, two_way,
+                          acc[task])
 
 
 @njit(cache=True, parallel=True)

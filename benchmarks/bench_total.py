@@ -26,13 +26,12 @@ from terrainnav.visibility import VisibilityModel  # noqa: E402
 
 
 def timed(fn, repeat=3):
-    """Best (wall, cpu) of ``repeat`` runs, and the last result."""
-    best, out = None, None
+    """Best wall and best cpu time of ``repeat`` runs (each on its own), and the last result."""
+    best, out = (float("inf"), float("inf")), None
     for _ in range(repeat):
         c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
-        wc = (time.perf_counter() - t0, time.process_time() - c0)
-        best = wc if best is None or wc[0] < best[0] else best
+        best = (min(best[0], time.perf_counter() - t0), min(best[1], time.process_time() - c0))
     return best, out
 
 
@@ -40,39 +39,45 @@ def load():
     return "load average " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def versus_gdal(gdal, size, oh, th, max_range=None, sample=None):
-    """Our counts vs GDAL's loop over every cell (or ``sample`` observers, extrapolated)."""
+def versus_gdal(gdal, size, oh, th, max_range=None, sample=None, repeat=7):
+    """Our counts vs GDAL's loop over every cell (or ``sample`` observers, extrapolated).
+
+    The two alternate, ``repeat`` times each; best wall and best cpu of each.
+    """
     z, cs = jacksboro(size)
     t = Terrain.from_array(z, cell_size=cs)
     m = VisibilityModel("los", observer_height=oh, target_height=th, max_range=max_range)
-    cell_counts(t, m)
-    (w, c), counts = timed(lambda: cell_counts(t, m))
-    line = (f"{size}x{size}, observer {oh:g} m, target {th:g} m, range {max_range or 'unlimited'}: "
-            f"ours {w:.3f} s wall, {c:.3f} s cpu (mean {counts.mean():.0f} cells seen)")
+    counts = cell_counts(t, m)
+    ours = lambda: cell_counts(t, m)  # noqa: E731
+    line = f"{size}x{size}, observer {oh:g} m, target {th:g} m, range {max_range or 'unlimited'}: "
     if gdal is None:
-        print(line + "; GDAL absent")
+        (w, c), _ = timed(ours, repeat)
+        print(line + f"ours {w:.3f} s wall, {c:.3f} s cpu (mean {counts.mean():.0f} cells seen); GDAL absent")
         return
     gv = GdalViewshed(gdal, z)
     dist = 0.0 if max_range is None else float(max_range)
     H, W = z.shape
     obs = [(r, q) for r in range(H) for q in range(W)] if sample is None else observers(z, sample, seed=2)
-    gdal_band = gdal
 
     def loop():
-        g = gdal_band
         s = 0
         for r, q in obs:
-            out = g.ViewshedGenerate(gv.band, "MEM", "", [], q + 0.5, -(r + 0.5), oh, th, 255, 0, 0, -1, 0.0,
-                                     g.GVM_Edge, dist)
+            out = gdal.ViewshedGenerate(gv.band, "MEM", "", [], q + 0.5, -(r + 0.5), oh, th, 255, 0, 0, -1, 0.0,
+                                        gdal.GVM_Edge, dist)
             s += out.GetRasterBand(1).Checksum()
         return s
 
-    (gw, gc), _ = timed(loop, 1 if sample else 3)
+    best = {"ours": (float("inf"),) * 2, "gdal": (float("inf"),) * 2}
+    for _ in range(repeat):
+        for name, fn in (("ours", ours), ("gdal", loop)):
+            (w, c), _ = timed(fn, 1)
+            best[name] = (min(best[name][0], w), min(best[name][1], c))
+    (w, c), (gw, gc) = best["ours"], best["gdal"]
     scale = H * W / len(obs)
     gw, gc = gw * scale, gc * scale
     est = " (extrapolated from %d observers)" % len(obs) if sample else ""
-    print(line + f"; GDAL loop {gw:.3f} s wall, {gc:.3f} s cpu{est}: GDAL/ours {gw / w:.2f} wall, "
-          f"{gc / c:.2f} cpu; {load()}")
+    print(line + f"ours {w:.3f} s wall, {c:.3f} s cpu (mean {counts.mean():.0f} cells seen); GDAL loop {gw:.3f} s "
+          f"wall, {gc:.3f} s cpu{est}: GDAL/ours {gw / w:.2f} wall, {gc / c:.2f} cpu; best of {repeat}; {load()}")
 
 
 def ladder(sizes, max_range, oh=20.0, th=0.0):
@@ -114,7 +119,7 @@ def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range
     if versus:
         for oh, th in ((20.0, 0.0), (20.0, 20.0)):
             versus_gdal(gdal, 64, oh, th)
-        versus_gdal(gdal, 256, 20.0, 0.0, max_range=32, sample=2048)
+        versus_gdal(gdal, 256, 20.0, 0.0, max_range=32, sample=2048, repeat=2)
     if sizes:
         ladder(sizes, ladder_range)
     if ranges:

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 
 # The kernel tests, run again as plain Python by `make test-nojit` (NUMBA_DISABLE_JIT=1):
 # the numba kernels and their oracles, kept under a minute without the JIT.
-KERNEL_TESTS ?= tests/kernels tests/test_shortest.py tests/test_sampling.py tests/test_utility.py
+KERNEL_TESTS ?= tests/kernels tests/test_shortest.py tests/test_sampling.py tests/test_utility.py tests/test_optimal.py
 
 .PHONY: demo test test-fast test-nojit install bench clean data
 .PHONY: fuzz reproduce

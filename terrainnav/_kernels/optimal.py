@@ -84,6 +84,21 @@ def _grow(a, n):
     return out
 
 
+@njit(cache=True, nogil=True)
+def _entries(ehead, enext, enode, s, mark, stamp, out):
+    """Write state ``s``'s entry nodes (its linked list, each node once) to ``out``; their count."""
+    k = 0
+    j = ehead[s]
+    while j >= 0:
+        v = enode[j]
+        if mark[v] != stamp:
+            mark[v] = stamp
+            out[k] = v
+            k += 1
+        j = enext[j]
+    return k
+
+
 @njit(cache=True)
 def discover(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, ncls, goal, prune, wstat, wprob,
              root_a, root_b, root_node, max_states):
@@ -155,15 +170,7 @@ def discover(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, nc
         while s >= 0:
             a, b = sa[s], sb[s]
             stamp += 1
-            k = 0
-            j = ehead[s]
-            while j >= 0:
-                v = enode[j]
-                if mark[v] != stamp:
-                    mark[v] = stamp
-                    srcs[k] = v
-                    k += 1
-                j = enext[j]
+            k = _entries(ehead, enext, enode, s, mark, stamp, srcs)
             stamp += 1
             nq, nt = region(indptr, indices, edge_id, ecls, ncls, goal, a, b, srcs[:k], mark, trg, stamp,
                             queue, trig)
@@ -228,15 +235,7 @@ def discover(indptr, indices, cost, edge_id, rptr, rtail, rcost, redge, ecls, nc
     buf = np.empty(n, dtype=np.int64)
     for s in range(ns):
         stamp += 1
-        k = 0
-        j = ehead[s]
-        while j >= 0:
-            v = enode[j]
-            if mark[v] != stamp:
-                mark[v] = stamp
-                buf[k] = v
-                k += 1
-            j = enext[j]
+        k = _entries(ehead, enext, enode, s, mark, stamp, buf)
         out[m:m + k] = np.sort(buf[:k])
         m += k
         ptr[s + 1] = m

@@ -50,3 +50,17 @@ def test_p_sweep_rows_match_the_records():
     (s,) = [x for x in summarize(recs, by=("p", "agent")) if x["p"] == 0.5 and x["agent"] == "sp"]
     assert run_counts(s)["n_runs"] == rows[1]["n_runs"]
     assert (agent_key("lambda=10"), agent_label("lambda=3"), agent_label("sp")) == ("lambda10", "λ = 3", "SP")
+
+
+def test_an_added_agent_leaves_the_other_agents_records_alone():
+    kw = dict(trials=4, seed=2, preset="paper", jobs=1, dask=None, progress=False, chunk=2, desc="t")
+    few, a = p_sweep("plateau", {"n_chokepoints": 4}, (0.5,), ("sp", "lambda=3"), {}, **kw)
+    more, b = p_sweep("plateau", {"n_chokepoints": 4}, (0.5,), ("sp", "lambda=3", "sp:ties=random"), {}, **kw)
+    strip = lambda recs: [r.replace(plan_ms=0.0, mission=None) for r in recs]  # noqa: E731
+    assert strip(a) == strip([r for r in b if r.agent != "sp:ties=random"])
+    assert len(b) == 3 * 4
+    row = more[0]
+    for base in ("sp", "sp_random"):
+        assert row[f"lambda3_gain_{base}"] == 100 * (row[f"{base}_mean"] - row["lambda3_mean"]) / row[f"{base}_mean"]
+    assert "lambda3_gain_sp_random" not in few[0] and "paper_sp_random_mean" not in row
+    assert (agent_key("sp:ties=random"), agent_label("sp:ties=random")) == ("sp_random", "SP (random ties)")

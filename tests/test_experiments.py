@@ -53,21 +53,31 @@ def quick_runs(tmp_path_factory):
 @pytest.mark.slow
 def test_plateau_quick(quick_runs):
     trials, table = check_outputs(quick_runs["plateau"], ["p", "map", "connected"], ["plateau_map.png"])
-    assert [row["agent"] for row in table] == ["sp", "rpp", "lambda=3"]
+    assert [row["agent"] for row in table] == ["sp", "sp:ties=random", "rpp", "lambda=3"]
     assert {"mean", "std", "runtime_ms", "n_runs", "paper_mean"} <= set(table[0])
-    assert len(trials) == 6 * 3                       # 6 realisations x 3 agents
-    sp = [float(t["cost"]) for t in trials if t["agent"] == "sp"]
-    assert np.isclose(float(table[0]["mean"]), np.mean(sp))
-    assert min(sp) >= 22.0
+    assert len(trials) == 6 * 4                       # 6 realisations x 4 agents
+    mean = {a: np.mean([float(t["cost"]) for t in trials if t["agent"] == a]) for a in ("sp", "sp:ties=random",
+                                                                                       "lambda=3")}
+    assert np.isclose(float(table[0]["mean"]), mean["sp"])
+    assert min(float(t["cost"]) for t in trials if t["agent"].startswith("sp")) >= 22.0
+    lam = table[3]                                    # lambda = 3's gain over SP under each tie rule
+    for key, base in (("gain_sp", "sp"), ("gain_sp_random", "sp:ties=random")):
+        assert np.isclose(float(lam[key]), 100 * (mean[base] - mean["lambda=3"]) / mean[base])
 
 
 @pytest.mark.slow
 def test_ablation_quick(quick_runs):
     trials, table = check_outputs(quick_runs["ablation"], ["p"], [])
     assert [float(r["p"]) for r in table] == [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
-    for agent in ("sp", "lambda0", "lambda3", "lambda10"):
+    for agent in ("sp", "lambda0", "lambda3", "lambda10", "sp_random"):
         assert f"{agent}_mean" in table[0] and f"{agent}_std" in table[0]
     assert float(table[0]["sp_mean"]) == 22.0 and float(table[0]["sp_std"]) == 0.0   # p = 0
+    for row in table:                                 # every lambda's gain over both SPs, from the means
+        for lam in ("lambda0", "lambda3", "lambda10"):
+            for base in ("sp", "sp_random"):
+                want = 100 * (float(row[f"{base}_mean"]) - float(row[f"{lam}_mean"])) / float(row[f"{base}_mean"])
+                assert np.isclose(float(row[f"{lam}_gain_{base}"]), want)
+        assert float(row["lambda0_gain_sp"]) == 0.0
     # lambda = 0 is the SP agent, trial by trial
     by = {(t["p"], t["trial"], t["agent"]): t["cost"] for t in trials}
     assert all(by[(p, tr, "lambda=0")] == c for (p, tr, a), c in by.items() if a == "sp")
@@ -79,7 +89,11 @@ def test_procedural_quick(quick_runs):
                                   ["improvement.png", "maps.png"])
     cats = [(r["category"], r["agent"]) for r in table]
     assert cats == [(c, a) for c in ("dense", "lowblock", "six", "standard", "overall")
-                    for a in ("lambda=0", "lambda=3")]
+                    for a in ("lambda=0", "lambda=3", "sp:ties=random")]
+    for lam, l0, spr in zip(table[1::3], table[0::3], table[2::3]):
+        assert np.isclose(float(lam["gain_sp"]), 100 * (float(l0["mean"]) - float(lam["mean"])) / float(l0["mean"]))
+        assert np.isclose(float(lam["gain_sp_random"]),
+                          100 * (float(spr["mean"]) - float(lam["mean"])) / float(spr["mean"]))
     assert (quick_runs["procedural"] / "maps.csv").is_file()
     assert {t["category"] for t in trials} == {"dense", "lowblock", "six", "standard"}
     assert {float(t["p"]) for t in trials if t["category"] == "lowblock"} == {0.4}
@@ -89,8 +103,9 @@ def test_procedural_quick(quick_runs):
 def test_terrain_quick(quick_runs):
     trials, table = check_outputs(quick_runs["terrain"], ["p"], ["routes.png"])
     assert [float(r["p"]) for r in table] == [0.0, 0.2, 0.4, 0.6, 0.8]
-    for agent in ("sp", "lambda1", "lambda3"):
+    for agent in ("sp", "lambda1", "lambda3", "sp_random"):
         assert f"{agent}_mean" in table[0]
+    assert {"lambda1_gain_sp", "lambda1_gain_sp_random", "lambda3_gain_sp", "lambda3_gain_sp_random"} <= set(table[0])
     assert float(table[0]["sp_std"]) == 0.0           # p = 0: nothing blocked, SP is deterministic
     info = json.loads((quick_runs["terrain"] / "run.json").read_text())
     assert [o["role"] for o in info["obstacles"]] == ["on-path", "valley", "plateau"]
@@ -121,7 +136,7 @@ def test_code_preset_runs(tmp_path):
     assert info["options"]["preset"] == "code"
     trials = read_csv(tmp_path / "c" / "trials.csv")
     assert {t["preset"] for t in trials} == {"code"}
-    assert {t["agent"] for t in trials} == {"sp", "lambda=0", "lambda=3", "lambda=10"}
+    assert {t["agent"] for t in trials} == {"sp", "lambda=0", "lambda=3", "lambda=10", "sp:ties=random"}
 
 
 def test_unknown_names_are_refused():

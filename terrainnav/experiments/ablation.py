@@ -1,5 +1,8 @@
 """Table IV: SP and lambda in {0, 3, 10} on the plateau map for p = 0 .. 0.5 (paper §V-D).
 
+SP runs under both tie rules (``sp`` and ``sp:ties=random``), and the table
+gives each λ's gain over both.
+
 Full run: 1000 trials per p.  ``--quick``: 4 trials per p.
 """
 
@@ -8,9 +11,10 @@ from __future__ import annotations
 from .output import Clock, prepare_out_dir, write_run_json, write_table, write_trials
 from .sweep import p_sweep, p_sweep_columns
 
-AGENTS = ("sp", "lambda=0", "lambda=3", "lambda=10")
+#: SP under random tie-breaks comes last, so the other agents keep their work units' seeds.
+AGENTS = ("sp", "lambda=0", "lambda=3", "lambda=10", "sp:ties=random")
 PS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
-#: The paper's Table IV, per p: (mean, std) of SP, λ=0, λ=3, λ=10.
+#: The paper's Table IV, per p: (mean, std) of SP, λ=0, λ=3, λ=10 (none for SP with random ties).
 PAPER = {
     0.0: ((22.00, 0.00), (22.00, 0.00), (22.00, 0.00), (22.00, 0.00)),
     0.1: ((30.10, 10.4), (30.10, 10.4), (29.98, 10.1), (30.51, 10.3)),
@@ -31,7 +35,7 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
                             trials=trials, seed=seed, preset=preset, jobs=jobs, dask=dask,
                             progress=progress, chunk=chunk, desc="ablation")
     write_trials(out, records)
-    cols = p_sweep_columns(AGENTS)
+    cols = p_sweep_columns(AGENTS, n_paper=4)
     write_table(out, rows, cols,
                 title=f"Table IV — plateau map, {n_chokepoints} chokepoints, {trials} trials per p "
                       f"(preset {preset})",

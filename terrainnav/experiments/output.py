@@ -62,6 +62,29 @@ def fmt_mean_std(mean, std, digits: int = 2) -> str:
     return f"{fmt(mean, digits)} / {fmt(std, digits)}"
 
 
+#: The two shortest-path baselines every gain is stated against: SP breaking ties among equal-cost
+#: shortest paths by the searches' fixed rule, and at random (seeded per trial).
+SP_BASELINES = ("sp", "sp:ties=random")
+
+
+def gain_pct(base, x) -> float:
+    """How much cheaper ``x`` is than ``base``, in percent of ``base`` (NaN without a base).
+
+    >>> gain_pct(50.0, 40.0), gain_pct(40.0, 50.0)
+    (20.0, -25.0)
+    """
+    if base is None or x is None or not base or base != base or x != x:
+        return math.nan
+    return (float(base) - float(x)) / float(base) * 100.0
+
+
+def fmt_pct(x, digits: int = 1) -> str:
+    """A gain in percent, signed: ``'+22.8 %'``, ``'−3.0 %'``, '—' for NaN."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    return f"{float(x):+.{digits}f} %".replace("-", "−")
+
+
 def run_counts(summary_row) -> dict:
     """A :func:`terrainnav.records.summarize` row in the tables' terms.
 

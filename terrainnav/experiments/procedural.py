@@ -8,6 +8,9 @@ Outputs besides the table: ``maps.csv`` (per map: size, draws, chokepoints,
 both means and the improvement), ``improvement.png`` (Fig. 5: per category
 the better/equal/worse pie and the histogram of non-zero per-map
 improvements) and ``maps.png`` (one example map per category).
+
+λ = 0 is SP under the searches' fixed tie rule; SP under random tie-breaks
+(``sp:ties=random``) flies beside it, and λ = 3's rows give its gain over both.
 """
 
 from __future__ import annotations
@@ -20,12 +23,16 @@ from ..envs.procedural import CATEGORIES
 from ..pool import run_units
 from ..records import summarize
 from ..seeds import derived_seed
-from .output import Clock, fmt, prepare_out_dir, run_counts, write_run_json, write_table, write_trials
+from .output import (Clock, fmt, fmt_pct, gain_pct, prepare_out_dir, run_counts, write_run_json, write_table,
+                     write_trials)
 from .units import draw_block, environment_scenario, simulate_unit
 
-AGENTS = ("lambda=0", "lambda=3")
+#: λ = 0 is SP (index ties); SP under random tie-breaks comes last, so the others keep their seeds.
+AGENTS = ("lambda=0", "lambda=3", "sp:ties=random")
+#: The baselines λ = 3's gain is stated against, and their table keys.
+GAINS = {"lambda=0": "gain_sp", "sp:ties=random": "gain_sp_random"}
 ORDER = ("dense", "lowblock", "six", "standard")
-#: The paper's Table II: category -> ((mean, std) λ=0, (mean, std) λ=3, runs).
+#: The paper's Table II: category -> ((mean, std) λ=0, (mean, std) λ=3, runs) (none for random ties).
 PAPER = {
     "dense": ((44.29, 16.40), (43.13, 15.62), 8653),
     "lowblock": ((42.25, 17.25), (41.68, 17.94), 8718),
@@ -79,13 +86,20 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
             s = overall[agent] if cat == "overall" else by_cat.get((cat, agent))
             if s is None:
                 continue
-            pm, ps = PAPER[cat][ai]
+            pm, ps = PAPER[cat][ai] if ai < 2 else (None, None)
             n = run_counts(s)
-            rows.append({"category": cat, "agent": agent, "mean": s["mean"], "std": s["std"],
-                         "n_runs": n["n_runs"], "n_trials": n["n_trials"], "n_failed": n["n_failed"],
-                         "paper_mean": pm, "paper_std": ps, "paper_runs": PAPER[cat][2]})
-    cols = [("category", "Category", str.capitalize), ("agent", "Agent", lambda a: a.replace("lambda=", "λ = ")),
-            ("mean", "Mean μ", fmt), ("std", "Std Dev σ", fmt), ("n_runs", "Num. Runs", str),
+            row = {"category": cat, "agent": agent, "mean": s["mean"], "std": s["std"],
+                   "n_runs": n["n_runs"], "n_trials": n["n_trials"], "n_failed": n["n_failed"],
+                   "paper_mean": pm, "paper_std": ps, "paper_runs": PAPER[cat][2] if ai < 2 else None}
+            if agent == "lambda=3":
+                for base, key in GAINS.items():
+                    b = overall.get(base) if cat == "overall" else by_cat.get((cat, base))
+                    row[key] = gain_pct(b["mean"] if b else None, s["mean"])
+            rows.append(row)
+    cols = [("category", "Category", str.capitalize), ("agent", "Agent", _agent_label),
+            ("mean", "Mean μ", fmt), ("std", "Std Dev σ", fmt),
+            ("gain_sp", "gain vs λ = 0 (SP)", fmt_pct), ("gain_sp_random", "gain vs SP (random ties)", fmt_pct),
+            ("n_runs", "Num. Runs", str),
             ("paper_mean", "paper μ", fmt), ("paper_std", "paper σ", fmt), ("paper_runs", "paper runs", str)]
     per_map = _per_map(records, info)
     _write_maps_csv(out, per_map)
@@ -94,7 +108,8 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
                      for cat, c in counts.items())
     write_table(out, rows, cols, title=f"Table II — procedural maps, {len(maps)} maps x {trials} "
                                        f"realisations (preset {preset})",
-                notes=["Means and stds over the connected runs (Num. Runs).",
+                notes=["Means and stds over the connected runs (Num. Runs). A gain is (baseline − λ = 3) / "
+                       "baseline of the mean costs; λ = 0 is SP breaking ties by the searches' fixed rule.",
                        f"Maps where λ = 3 beats λ = 0 (mean cost): {note}."])
     plot.procedural_improvement_figure(per_map, counts, out / "improvement.png")
     examples = [environment_scenario("procedural", {"category": c, "size": s,
@@ -105,6 +120,10 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
                           options={"trials": trials, "maps": len(maps), "preset": preset, "jobs": jobs,
                                    "dask": dask, **options},
                           extra={"draws": {m["map"]: m["draws"] for m in info}})
+
+
+def _agent_label(agent):
+    return "SP (random ties)" if agent == "sp:ties=random" else agent.replace("lambda=", "λ = ")
 
 
 def _first_maps(maps):
@@ -123,8 +142,11 @@ def _per_map(records, info):
         a, b = summ[(m["map"], "lambda=0")], summ[(m["map"], "lambda=3")]
         n_runs = run_counts(a)["n_runs"]
         imp = (a["mean"] - b["mean"]) / a["mean"] * 100.0 if n_runs else float("nan")
-        out.append({**m, "n_runs": n_runs, "mean_lambda0": a["mean"], "mean_lambda3": b["mean"],
-                    "improvement_pct": imp})
+        row = {**m, "n_runs": n_runs, "mean_lambda0": a["mean"], "mean_lambda3": b["mean"], "improvement_pct": imp}
+        r = summ.get((m["map"], "sp:ties=random"))
+        if r is not None:
+            row["mean_sp_random"] = r["mean"]
+        out.append(row)
     return out
 
 

@@ -3,7 +3,8 @@
 Full run: the default DEM (``data/jacksboro.tif``) at 64 x 64, three automatic
 oval obstacles, p in {0, 0.2, 0.4, 0.6, 0.8}, 100 realisations per p.
 ``--quick``: the same DEM at 20 x 20 with small ovals and a 10-cell
-visibility range, 2 realisations per p.
+visibility range, 2 realisations per p.  SP runs under both tie rules (``sp`` and
+``sp:ties=random``), and the table gives each λ's gain over both.
 
 Fig. 4 (``routes.png``): the realisation with every obstacle present; for SP
 and lambda = 3, the first intended route (dashed) and the walked route (solid).
@@ -17,11 +18,13 @@ from .output import Clock, prepare_out_dir, write_run_json, write_table, write_t
 from .sweep import agent_label, p_sweep, p_sweep_columns
 from .units import agent_objects, environment_scenario
 
-AGENTS = ("sp", "lambda=1", "lambda=3")
+#: SP under random tie-breaks comes last, so the other agents keep their work units' seeds.
+AGENTS = ("sp", "lambda=1", "lambda=3", "sp:ties=random")
 #: The agents of Fig. 4.
 FIGURE_AGENTS = ("sp", "lambda=3")
 PS = (0.0, 0.2, 0.4, 0.6, 0.8)
-#: The paper's Table III, per p: (mean, std) of SP, λ=1, λ=3 (Charleston, WV DEM).
+#: The paper's Table III, per p: (mean, std) of SP, λ=1, λ=3 (Charleston, WV DEM; none for SP with
+#: random ties).
 PAPER = {
     0.0: ((147.62, 0.00), (150.49, 1.16), (150.80, 1.05)),
     0.2: ((153.37, 0.00), (151.31, 1.20), (151.61, 1.05)),
@@ -48,7 +51,7 @@ def run(out_dir, *, quick=False, seed=0, jobs=1, progress=True, dask=None, prese
     rows, records = p_sweep("terrain", env, ps, AGENTS, PAPER, trials=trials, seed=seed, preset=preset,
                             jobs=jobs, dask=dask, progress=progress, chunk=chunk, desc="terrain")
     write_trials(out, records)
-    cols = p_sweep_columns(AGENTS)
+    cols = p_sweep_columns(AGENTS, n_paper=3)
     scen = environment_scenario("terrain", {**env, "p": float(max(ps) if len(ps) else 0.5)})
     ov = "; ".join(f"{o.meta.get('role')} at {tuple(o.meta['center_rc'])} radii {tuple(o.meta['radii'])}"
                    for o in scen.obstacles)

@@ -43,22 +43,16 @@ FUZZ_CASES ?= 10000
 fuzz: $(STAMP)
 	$(BIN)/python tests/fuzz/run.py --cases $(FUZZ_CASES)
 
-# The full experiments of docs/reproduction.md (hours of CPU; RUNS and JOBS adjustable), then its
-# generated tables rewritten from those runs' records (terrainnav/experiments/report.py).
+# The full experiments of docs/reproduction.md (hours of CPU, most of it RPP on 18 chokepoints and the
+# paper preset's large trees; RUNS, JOBS and ONLY=folder,... adjustable), each as its own terrainnav
+# process into $(RUNS)/, then the marked tables of docs/reproduction.md rewritten from their records
+# (terrainnav/experiments/reproduce.py and report.py).  `make test` runs the quick variant on a copy.
 RUNS ?= runs
 JOBS ?= 2
-EXPERIMENT = $(BIN)/python -m terrainnav.cli.main experiment
+ONLY ?=
 reproduce: $(STAMP)
-	$(EXPERIMENT) plateau --out $(RUNS)/plateau --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) plateau --preset code --out $(RUNS)/plateau-code --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) procedural --out $(RUNS)/procedural --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) procedural --preset code --out $(RUNS)/procedural-code --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) terrain --out $(RUNS)/terrain --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) terrain --preset code --out $(RUNS)/terrain-code --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) ablation --out $(RUNS)/ablation --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) ablation --preset code --out $(RUNS)/ablation-code --jobs $(JOBS) --no-progress
-	$(EXPERIMENT) baselines --out $(RUNS)/baselines --jobs $(JOBS) --no-progress
-	$(BIN)/python -m terrainnav.experiments.report docs/reproduction.md $(RUNS)
+	$(BIN)/python -m terrainnav.experiments.reproduce docs/reproduction.md --runs $(RUNS) --jobs $(JOBS) \
+		$(if $(ONLY),--only $(ONLY))
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py

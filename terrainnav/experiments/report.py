@@ -1,17 +1,20 @@
 """The tables of ``docs/reproduction.md``, generated from the experiments' records.
 
-``make reproduce`` runs every experiment into ``runs/`` (:data:`RUNS`: the
-folder each run writes) and then :func:`render`, which rewrites each marked
-block of the document from those folders' ``table.csv``, ``maps.csv`` and
-``run.json``.  A block is written as::
+``make reproduce`` runs every experiment into ``runs/``
+(:mod:`terrainnav.experiments.reproduce`: the folder each run writes) and then
+:func:`render`, which rewrites each marked block of the document from those
+folders' ``table.csv``, ``maps.csv`` and ``run.json``.  A block is written as::
 
     <!-- generated: table1 (make reproduce; do not edit) -->
-    ...the table, then a line naming the runs it came from...
+    ...the table(s), then a line naming the runs it came from...
     <!-- end generated: table1 -->
 
-Blocks whose runs are missing are left as they are and reported, so a
-partial set of runs refreshes what it can.  The prose around the blocks is
-not touched.
+The line names each run's command, seed, commit and start time, from its
+``run.json``.  Under the tables of the paper's experiments a second table
+gives each λ's gain over SP under both tie rules (``sp`` and
+``sp:ties=random``), from the runs' ``table.csv``.  Blocks whose runs are
+missing are left as they are and reported on stderr, so a partial set of runs
+refreshes what it can.  The prose around the blocks is not touched.
 """
 
 from __future__ import annotations
@@ -19,23 +22,15 @@ from __future__ import annotations
 import csv
 import json
 import re
+import sys
 from pathlib import Path
 
 from .._io import atomic_open
-from .output import fmt, markdown_table
+from .output import fmt, fmt_pct, markdown_table
 
-#: Run folder (under the runs directory) -> the command that writes it.
-RUNS = {
-    "plateau": "terrainnav experiment plateau --out runs/plateau",
-    "plateau-code": "terrainnav experiment plateau --preset code --out runs/plateau-code",
-    "procedural": "terrainnav experiment procedural --out runs/procedural",
-    "procedural-code": "terrainnav experiment procedural --preset code --out runs/procedural-code",
-    "terrain": "terrainnav experiment terrain --out runs/terrain",
-    "terrain-code": "terrainnav experiment terrain --preset code --out runs/terrain-code",
-    "ablation": "terrainnav experiment ablation --out runs/ablation",
-    "ablation-code": "terrainnav experiment ablation --preset code --out runs/ablation-code",
-    "baselines": "terrainnav experiment baselines --out runs/baselines",
-}
+#: Run folders (under the runs directory) the blocks read.
+RUNS = ("plateau", "plateau-code", "procedural", "procedural-code", "terrain", "terrain-code", "ablation",
+        "ablation-code", "waypoints", "baselines")
 #: Run options named beside a run when it set them (they change what the table holds).
 _NOTED = ("trials", "rpp_limit")
 _BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w-]+) .*?-->\n)(?P<body>.*?)(<!-- end generated: (?P=name) -->)",
@@ -59,8 +54,30 @@ def _ms(rows, key):
 
 
 def _label(agent):
-    return {"sp": "SP", "sp:ties=random": "SP (ties=random)", "rpp": "RPP"}.get(
+    return {"sp": "SP", "sp:ties=random": "SP (random ties)", "rpp": "RPP"}.get(
         agent, agent.replace("lambda=", "λ = "))
+
+
+def _pct(x):
+    return fmt_pct(_num(x))
+
+
+def _gains(rows, lead, presets) -> str:
+    """The gains table under a block: one row per ``lead`` row, a pair of columns per preset.
+
+    ``rows``: ``(lead cells, {preset: {"sp": gain, "sp_random": gain}})``.
+    """
+    cols = list(lead)
+    for preset in presets:
+        cols += [(f"{preset}_sp", f"gain vs SP ({preset} preset)", _pct),
+                 (f"{preset}_sp_random", f"vs SP, random ties ({preset} preset)", _pct)]
+    body = []
+    for cells, by in rows:
+        row = dict(cells)
+        for preset, g in by.items():
+            row[f"{preset}_sp"], row[f"{preset}_sp_random"] = g.get("sp"), g.get("sp_random")
+        body.append(row)
+    return markdown_table(body, cols)
 
 
 def table1(runs):
@@ -69,14 +86,19 @@ def table1(runs):
     rows = []
     for r in paper:
         c = by_code.get(r["agent"], {})
-        rows.append({"a": r["label"], "pm": r["paper_mean"], "ps": r["paper_std"], "pms": r["paper_ms"],
+        rows.append({"a": r["label"], "pm": r["paper_mean"] or "nan", "ps": r["paper_std"] or "nan",
+                     "pms": r["paper_ms"] or "nan",
                      "m": r["mean"], "s": r["std"], "ms": r["runtime_ms"], "cm": c.get("mean") or "nan",
                      "cs": c.get("std") or "nan", "cms": c.get("runtime_ms") or "nan", "n": r["n_runs"]})
     f2, f1 = (lambda x: fmt(_num(x))), (lambda x: fmt(_num(x), 1))
     cols = [("a", "Agent", str), ("pm", "paper μ", f2), ("ps", "paper σ", f2), ("pms", "paper ms", f1),
             ("m", "ours μ (paper preset)", f2), ("s", "σ", f2), ("ms", "ms", f1),
             ("cm", "ours μ (code preset)", f2), ("cs", "σ", f2), ("cms", "ms", f1), ("n", "Num. Runs", str)]
-    return markdown_table(rows, cols)
+    gains = [([("a", r["label"])], {"paper": {"sp": r.get("gain_sp"), "sp_random": r.get("gain_sp_random")},
+                                    "code": {"sp": by_code.get(r["agent"], {}).get("gain_sp"),
+                                             "sp_random": by_code.get(r["agent"], {}).get("gain_sp_random")}})
+             for r in paper if r["agent"].startswith("lambda=")]
+    return markdown_table(rows, cols) + "\n\n" + _gains(gains, [("a", "Agent", str)], ("paper", "code"))
 
 
 def table2(runs):
@@ -85,14 +107,20 @@ def table2(runs):
     rows = []
     for r in paper:
         c = by_code.get((r["category"], r["agent"]), {})
-        rows.append({"cat": r["category"], "a": _label(r["agent"]), "pm": r["paper_mean"], "ps": r["paper_std"],
-                     "pr": r["paper_runs"], "m": r["mean"], "s": r["std"], "n": r["n_runs"], "cm": c.get("mean"),
+        rows.append({"cat": r["category"], "a": _label(r["agent"]), "pm": r["paper_mean"] or "nan",
+                     "ps": r["paper_std"] or "nan", "pr": r["paper_runs"] or "—", "m": r["mean"], "s": r["std"],
+                     "n": r["n_runs"], "cm": c.get("mean"),
                      "cs": c.get("std"), "cn": c.get("n_runs", "")})
     f2 = lambda x: fmt(_num(x))  # noqa: E731
     cols = [("cat", "Category", str), ("a", "Agent", str), ("pm", "paper μ", f2), ("ps", "paper σ", f2),
             ("pr", "paper runs", str), ("m", "ours μ (paper)", f2), ("s", "σ", f2), ("n", "runs", str),
             ("cm", "ours μ (code)", f2), ("cs", "σ", f2), ("cn", "runs", str)]
-    return markdown_table(rows, cols)
+    gains = [([("cat", r["category"]), ("a", _label(r["agent"]))],
+              {"paper": {"sp": r.get("gain_sp"), "sp_random": r.get("gain_sp_random")},
+               "code": {k: by_code.get((r["category"], r["agent"]), {}).get(f"gain_{k}") for k in ("sp", "sp_random")}})
+             for r in paper if r["agent"].startswith("lambda=") and r["agent"] != "lambda=0"]
+    return markdown_table(rows, cols) + "\n\n" + _gains(gains, [("cat", "Category", str), ("a", "Agent", str)],
+                                                          ("paper", "code"))
 
 
 def _verdicts(maps, category, tol=1e-9):
@@ -113,7 +141,9 @@ def fig5(runs):
     return markdown_table(rows, [("c", "category", str), ("p", "paper preset", str), ("k", "code preset", str)])
 
 
-def _sweep(rows, agents):
+def _sweep(rows, agents, preset):
+    agents = [a for a in agents if rows and f"{a}_mean" in rows[0]]
+    has_paper = {a: any(r.get(f"paper_{a}_mean") not in (None, "") for r in rows) for a in agents}
     out = []
     for r in rows:
         row = {"p": f"{_num(r['p']):g}", "n": r["n_runs"]}
@@ -123,22 +153,33 @@ def _sweep(rows, agents):
         out.append(row)
     cols = [("p", "p", str)]
     for a in agents:
-        lab = "sp" if a == "sp" else a.replace("lambda", "λ=")
-        cols += [(f"{a}_paper", f"{lab} paper", str), (f"{a}_ours", f"{lab} ours", str)]
-    return markdown_table(out, cols + [("n", "Num. Runs", str)])
+        lab = {"sp": "sp", "sp_random": "sp (random ties)"}.get(a, a.replace("lambda", "λ="))
+        cols += [(f"{a}_paper", f"{lab} paper", str)] if has_paper[a] else []
+        cols += [(f"{a}_ours", f"{lab} ours", str)]
+    table = markdown_table(out, cols + [("n", "Num. Runs", str)])
+    lams = [a for a in agents if a.startswith("lambda") and rows and f"{a}_gain_sp" in rows[0]]
+    if not lams:
+        return table
+    gains = [{"p": f"{_num(r['p']):g}",
+              **{f"{a}_{b}": r.get(f"{a}_gain_{b}") for a in lams for b in ("sp", "sp_random")}} for r in rows]
+    cols = [("p", "p", str)]
+    for a in lams:
+        lab = a.replace("lambda", "λ=")
+        cols += [(f"{a}_sp", f"{lab} gain vs SP", _pct), (f"{a}_sp_random", f"{lab} vs SP (random ties)", _pct)]
+    note = f"Gains ({preset} preset): (SP − λ) / SP of the mean costs."
+    return table + "\n\n" + markdown_table(gains, cols) + "\n\n" + note
 
 
 def sweep_block(run, agents):
-    return lambda runs: _sweep(_csv(runs[run] / "table.csv"), agents)
+    preset = "code" if run.endswith("-code") else "paper"
+    return lambda runs: _sweep(_csv(runs[run] / "table.csv"), (*agents, "sp_random"), preset)
 
 
 def wall_times(runs):
     rows = []
     for name in ("plateau", "procedural", "terrain", "ablation", "plateau-code", "procedural-code", "terrain-code",
-                 "ablation-code", "baselines"):
+                 "ablation-code", "waypoints", "baselines"):
         path = runs[name] / "run.json"
-        if not path.is_file():
-            continue
         info = json.loads(path.read_text())
         opts = info.get("options", {})
         rows.append({"e": info["experiment"], "p": opts.get("preset", "paper"),
@@ -167,6 +208,18 @@ BLOCKS = {
 }
 
 
+def run_command(info) -> str:
+    """The command of a ``run.json``, with the program named ``terrainnav`` however it was started.
+
+    >>> run_command({"command": "main.py experiment ablation --out runs/ablation"})
+    'terrainnav experiment ablation --out runs/ablation'
+    """
+    words = str(info.get("command") or "").split()
+    if words and words[0] in ("main.py", "__main__.py", "terrainnav"):
+        words[0] = "terrainnav"
+    return " ".join(words) or f"terrainnav experiment {info.get('experiment', '?')}"
+
+
 def _provenance(runs, names) -> str:
     parts = []
     for n in names:
@@ -175,16 +228,20 @@ def _provenance(runs, names) -> str:
         kind = "quick" if info.get("quick") else "full"
         opts = info.get("options", {})
         extra = "".join(f", {k}={opts[k]}" for k in _NOTED if opts.get(k) is not None)
-        parts.append(f"`{RUNS[n]}` ({kind} run, seed {info['seed']}{extra}, {git}, {info['started_utc']})")
+        parts.append(f"`{run_command(info)}` ({kind} run, seed {info['seed']}{extra}, commit {git}, "
+                     f"started {info['started_utc']})")
     return "From " + "; ".join(parts) + "." if parts else ""
 
 
-def render(doc, runs_dir, *, out=None) -> dict:
+def render(doc, runs_dir, *, out=None, log=None) -> dict:
     """Rewrite the generated blocks of ``doc`` from the runs in ``runs_dir``; returns ``{block: status}``.
 
     ``status`` is ``"written"`` or ``"missing <run>"`` (the block is left as
-    it was).  ``out`` (default ``doc``) is where the document is written.
+    it was, and a line on ``log`` -- default stderr -- says so).  ``out``
+    (default ``doc``) is where the document is written.  Rendering twice from
+    the same runs gives the same document.
     """
+    log = sys.stderr if log is None else log
     doc = Path(doc)
     base = Path(runs_dir)
     runs = {n: base / n for n in RUNS}
@@ -195,11 +252,14 @@ def render(doc, runs_dir, *, out=None) -> dict:
         name = m.group("name")
         if name not in BLOCKS:
             status[name] = "unknown block"
+            print(f"{doc}: block {name} left as it was: no generator knows it", file=log)
             return m.group(0)
         needs, fn = BLOCKS[name]
         missing = [n for n in needs if not (runs[n] / "run.json").is_file()]
         if missing:
             status[name] = f"missing {missing[0]}"
+            print(f"{doc}: block {name} left as it was: no run in {runs[missing[0]]} (no run.json)",
+                  file=log)
             return m.group(0)
         body = fn(runs) + "\n"
         prov = _provenance(runs, needs) if name != "wall-times" else ""
@@ -216,8 +276,6 @@ def render(doc, runs_dir, *, out=None) -> dict:
 
 def main(argv=None) -> int:
     """``python -m terrainnav.experiments.report DOC RUNS_DIR``: render and print each block's status."""
-    import sys
-
     args = sys.argv[1:] if argv is None else list(argv)
     if len(args) != 2:
         print("usage: python -m terrainnav.experiments.report DOC RUNS_DIR", file=sys.stderr)

@@ -82,7 +82,10 @@ def fmt_pct(x, digits: int = 1) -> str:
     """A gain in percent, signed: ``'+22.8 %'``, ``'−3.0 %'``, '—' for NaN."""
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "—"
-    return f"{float(x):+.{digits}f} %".replace("-", "−")
+    text = f"{float(x):+.{digits}f}"
+    if float(text) == 0.0:
+        text = f"{0.0:+.{digits}f}"  # a tiny loss rounds to +0.0, never to a signed zero
+    return f"{text} %".replace("-", "−")
 
 
 def run_counts(summary_row) -> dict:

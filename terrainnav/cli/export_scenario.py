@@ -23,8 +23,8 @@ from .options import PROBABILITY, FiniteFloat, Numbers, OneLineCommand, handle_e
 @click.option("--size", type=click.IntRange(4, 100_000), default=None,
               help="procedural: 12, 14 or 16 (default 12; six: 16); terrain: grid size (default 64).")
 @seed_opt
-@click.option("--dem", type=click.Path(dir_okay=False, exists=True), default=None,
-              help="terrain: the DEM GeoTIFF (default data/jacksboro.tif).")
+@click.option("--dem", metavar="DEM|URL", default=None,
+              help="terrain: the DEM, a file or a URL (https://..., s3://...; default data/jacksboro.tif).")
 @click.option("--max-range", type=FiniteFloat(min=0, min_open=True), default=30.0, show_default=True,
               help="terrain: gate visibility range in cells.")
 @click.option("--obstacle", "obstacles", multiple=True, type=Numbers(4, "ROW,COL,A,B", ints=(0, 1)),

@@ -40,8 +40,8 @@ def natural_terrain(dem=None, *, size: int = 64, p: float = 0.5, obstacles=None,
 
     Parameters
     ----------
-    dem : path or Terrain, optional
-        A GeoTIFF (resampled to ``size`` x ``size``, heights normalised to
+    dem : path, URL or Terrain, optional
+        A DEM file or URL (resampled to ``size`` x ``size``, heights normalised to
         ``height_range``) or a ready :class:`~terrainnav.terrain.Terrain`.
         Default :data:`DEFAULT_DEM`.
     p : float
@@ -96,7 +96,7 @@ def _terrain(dem, size, height_range):
         return dem
     from ..dem import load_dem
 
-    path = DEFAULT_DEM if dem is None else Path(dem)
+    path = DEFAULT_DEM if dem is None else dem  # a path or a URL, as load_dem reads them
     return load_dem(path, size=size, height_range=height_range)
 
 

@@ -62,3 +62,11 @@ def test_dem_options_on_a_map_and_looking_on_a_dem(map_file, dem, tmp_path, monk
     if command == "info":
         assert_error(run(command, dem, "--looking"), "--looking needs a map file", folder=tmp_path, before=before)
     assert_error(run(command, dem, "--size", 500, *extra), "larger than", folder=tmp_path, before=before)
+
+
+def test_export_scenario_terrain_from_a_dem_url_is_the_local_files_scenario(loopback, jacksboro_cog, tmp_path):
+    for name, dem in (("r", loopback.url(NAME)), ("l", jacksboro_cog)):
+        assert_ok(run("export-scenario", "terrain", "--dem", dem, "--size", 16, "-o", tmp_path / f"{name}.json"))
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("r", "l"))
+    a.pop("meta", None), b.pop("meta", None)
+    assert a == b

@@ -302,3 +302,17 @@ def test_cli_over_the_limit_exits_2_with_one_line_and_no_file(cli_runner, tmp_pa
     r = cli_runner.invoke(cli, ["simulate", str(path), "--agents", "sp,optimal", "--trials", "3", "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert "optimal" in out.read_text()
+
+
+def test_a_max_states_over_the_memory_limit_is_refused_before_any_table():
+    from terrainnav._validation import set_memory_limit
+    from terrainnav.errors import BudgetExceeded
+    from terrainnav.planning.optimal import check_max_states
+
+    set_memory_limit(2 ** 30)
+    try:
+        assert check_max_states(1_000_000) == 1_000_000
+        with pytest.raises(BudgetExceeded, match="max_states=1,000,000,000 needs about 37.3 GiB"):
+            check_max_states(10 ** 9)
+    finally:
+        set_memory_limit(None)

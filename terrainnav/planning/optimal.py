@@ -28,6 +28,7 @@ import numbers
 
 import numpy as np
 
+from .._validation import check_memory
 from ..errors import InvalidParameterError
 from .base import Agent, Knowledge, Plan
 from .optimal_table import DEFAULT_MAX_STATES, PolicyTable
@@ -35,12 +36,16 @@ from .sampling import shortest_path
 
 #: Largest ``max_states`` accepted.
 MAX_STATES_LIMIT = 10 ** 9
+#: Bytes a knowledge state takes at the least (key 16, entry pointer 8, one value 16).
+STATE_BYTES = 40
 
 
 def check_max_states(value) -> int:
     if isinstance(value, bool) or not isinstance(value, (numbers.Integral, np.integer)) \
             or not 1 <= value <= MAX_STATES_LIMIT:
         raise InvalidParameterError(f"max_states must be an integer in 1..{MAX_STATES_LIMIT:,}, got {value!r}")
+    # the least a state costs: its key, its entry pointer and one stored value
+    check_memory(int(value) * STATE_BYTES, f"an optimal policy table of max_states={int(value):,}")
     return int(value)
 
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from terrainnav.errors import InvalidParameterError, InvalidScenarioError
-from terrainnav.graph import Graph, grid_graph
+from terrainnav.graph import Graph
 from terrainnav.mission import run_mission
 from terrainnav.planning.agents import make_agent
 from terrainnav.planning.base import Knowledge
@@ -17,32 +17,9 @@ from terrainnav.planning.rollout import OROAgent
 from terrainnav.planning.sampling import shortest_path
 from terrainnav.scenario import Obstacle, Scenario
 from terrainnav.simulate import simulate
-from terrainnav.terrain import Terrain
 from terrainnav.visibility import Visibility
 
-
-
-def random_scenario(seed, h, w, n_obst):
-    rng = np.random.default_rng(seed)
-    g = grid_graph(Terrain.from_array(rng.random((h, w)) * 30, height_range=(0, 10)), 4)
-    lists = [rng.choice(g.n_edges, size=int(rng.integers(0, 6)), replace=False) for _ in range(g.n_nodes)]
-    obst = tuple(Obstacle(rng.choice(g.n_edges, size=int(rng.integers(1, 4)), replace=False), 0.5)
-                 for _ in range(n_obst))
-    return Scenario(g, Visibility.from_lists(g, lists), 0, g.n_nodes - 1, obst)
-
-
-def check_walk(s, m, blocked_mask):
-    g = s.graph
-    assert m.path[0] == s.start
-    if len(m.path) > 1:
-        assert not blocked_mask[g.path_edges(m.path)].any()  # never over a blocked edge
-        assert m.cost == pytest.approx(g.path_cost(m.path), rel=1e-12)
-    assert m.reached == m.connected  # reaches the goal whenever the true graph connects it
-    if m.reached:
-        assert m.path[-1] == s.goal and m.status == "reached"
-        assert m.cost >= m.true_cost - 1e-9  # never below the true shortest path
-    else:
-        assert m.status == "cut-off"
+from test_mission import check_walk, random_scenario  # the mission tests' random maps and walk invariants
 
 
 def overlapping_scenario(seed, h, w, n_obst):

@@ -215,6 +215,24 @@ def from_lonlat(crs, lons, lats):
     return np.asarray(x).reshape(lons.shape), np.asarray(y).reshape(lons.shape)
 
 
+def reproject(src, dst, xs, ys):
+    """Points ``(xs, ys)`` given in CRS ``src`` as ``(x, y)`` arrays in CRS ``dst``.
+
+    Either CRS is any string GDAL reads (``"EPSG:32617"``, an OGC URN, WKT);
+    geographic ones take longitude as x.  InvalidParameterError when GDAL cannot.
+
+    >>> reproject("urn:ogc:def:crs:OGC:1.3:CRS84", "EPSG:4326", [10.5], [45.0])
+    (array([10.5]), array([45.]))
+    """
+    src, dst = _check_crs(src), _check_crs(dst)
+    xs = np.atleast_1d(np.asarray(xs, dtype=np.float64))
+    ys = np.atleast_1d(np.asarray(ys, dtype=np.float64))
+    if xs.shape != ys.shape:
+        raise InvalidParameterError(f"xs and ys must have one shape, got {xs.shape} and {ys.shape}")
+    x, y = _warp(src, dst, xs, ys)
+    return np.asarray(x, dtype=np.float64).reshape(xs.shape), np.asarray(y, dtype=np.float64).reshape(xs.shape)
+
+
 def cell_lonlat(terrain, rows, cols):
     """``(lon, lat)`` of the centres of cells ``(rows, cols)`` of a georeferenced terrain."""
     x, y = terrain.xy(rows, cols)

@@ -165,9 +165,12 @@ def within_mask(terrain, graph, geojson, src="within"):
     """Nodes whose cell centre lies inside the polygons of a GeoJSON document.
 
     Positions are lon/lat (GeoJSON's default), or map x/y or row/col with a
-    top-level ``"coords": "xy"`` / ``"rowcol"``, as for polygon obstacles.
-    Refuses (InvalidParameterError) a document that is not polygons, or
-    polygons that hold no node of the map.
+    top-level ``"coords": "xy"`` / ``"rowcol"``, as for polygon obstacles.  A
+    top-level ``"crs"`` member naming a CRS (``{"type": "name", "properties":
+    {"name": "urn:ogc:def:crs:EPSG::32617"}}``, as QGIS and ogr2ogr write
+    outside WGS 84) puts the positions in that CRS: the cell centres are
+    reprojected to it.  Refuses (InvalidParameterError) a document that is
+    not polygons, or polygons that hold no node of the map.
     """
     from .errors import InvalidScenarioError
     from .obstacles import geometry_nodes
@@ -183,23 +186,62 @@ def within_mask(terrain, graph, geojson, src="within"):
         feats = [{"geometry": geojson}]
     if not isinstance(feats, list) or not feats:
         raise InvalidParameterError(f"{src}: 'features' must be a non-empty list of GeoJSON features")
-    mode = geojson.get("coords", "lonlat")
+    named = _named_crs(geojson, src)
+    if named is not None and "coords" in geojson:
+        raise InvalidParameterError(f"{src}: give 'coords' or 'crs', not both")
+    mode = geojson.get("coords", "lonlat" if named is None else "xy")
     if mode not in ("lonlat", "xy", "rowcol"):
         raise InvalidParameterError(f"{src}: 'coords' must be lonlat, xy or rowcol")
     rc = graph.node_rc
     if mode == "rowcol":
         centres = rc + 0.5
     else:
-        if terrain.transform is None or (mode == "lonlat" and terrain.crs is None):
+        if terrain.transform is None or ((mode == "lonlat" or named is not None) and terrain.crs is None):
             raise InvalidParameterError(f"{src}: the map has no georeferencing; use \"coords\": \"rowcol\"")
         centres = np.stack(terrain.xy(rc[:, 0], rc[:, 1]), axis=1)
+        if named is not None:
+            centres = _centres_in(terrain.crs, named, centres, src)
     inside = np.zeros(graph.n_nodes, dtype=bool)
     try:
         for i, f in enumerate(feats):
             geom = f.get("geometry") if isinstance(f, dict) else None
             inside |= geometry_nodes(terrain, geom, centres, mode, src, i)
     except InvalidScenarioError as err:
-        raise InvalidParameterError(str(err).replace("obstacles must be", "areas must be")) from None
+        msg = str(err).replace("obstacles must be", "areas must be")
+        if "not a lon,lat point" in msg:
+            msg += "; positions in the map's CRS need \"coords\": \"xy\" (or a 'crs' member naming their CRS)"
+        raise InvalidParameterError(msg) from None
     if not inside.any():
-        raise InvalidParameterError(f"{src}: the polygon holds no node of the map (is it on the map, in {mode}?)")
+        where = mode if named is None else _short(named)
+        raise InvalidParameterError(f"{src}: the polygon holds no node of the map (is it on the map, in {where}?)")
     return inside
+
+
+def _short(text, n=60):
+    text = " ".join(str(text).split())
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _named_crs(geojson, src):
+    """The CRS a GeoJSON ``"crs"`` member names (``{"type": "name", "properties": {"name": ...}}``), or None."""
+    crs = geojson.get("crs")
+    if crs is None:
+        return None
+    props = crs.get("properties") if isinstance(crs, dict) and crs.get("type") == "name" else None
+    name = props.get("name") if isinstance(props, dict) else None
+    if not isinstance(name, str) or not name.strip() or len(name) > 10000:
+        raise InvalidParameterError(f"{src}: 'crs' must be {{\"type\": \"name\", \"properties\": "
+                                    f"{{\"name\": \"EPSG:N\"}}}} (or leave it out for lon/lat)")
+    return name.strip()
+
+
+def _centres_in(map_crs, crs, centres, src):
+    """Cell centres (map x/y) reprojected to the CRS ``crs`` of a GeoJSON document."""
+    from .georef import reproject
+
+    try:
+        x, y = reproject(map_crs, crs, centres[:, 0], centres[:, 1])
+    except InvalidParameterError as err:
+        raise InvalidParameterError(f"{src}: 'crs' {_short(crs)!r}: {_short(err, 160)}") from None
+    out = np.stack([x, y], axis=1)
+    return np.where(np.isfinite(out), out, np.nan)  # a centre outside the CRS's area is inside no polygon

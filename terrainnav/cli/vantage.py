@@ -24,7 +24,8 @@ from .options import FiniteFloat, OneLineCommand, handle_errors, memory_limit_op
 @click.option("--min-separation", type=FiniteFloat(min=0), default=None, metavar="M",
               help="No two points closer than M, in the map's cell-size units (metres on a georeferenced map).")
 @click.option("--within", type=click.Path(dir_okay=False), default=None, metavar="GEOJSON",
-              help="Choose only nodes inside these polygons (lon/lat; or \"coords\": \"xy\" / \"rowcol\").")
+              help="Choose only nodes inside these polygons (lon/lat; in another CRS with a \"crs\" member; "
+                   "or \"coords\": \"xy\" / \"rowcol\").")
 @output_opt(help="Points to write (GeoJSON); coverage.tif is written next to it.")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bar on stderr.")
 @memory_limit_opt

@@ -54,6 +54,22 @@ def test_within(los_map, tmp_path):
         assert f["properties"]["row"] < 4 and f["properties"]["col"] < 5
 
 
+def test_within_in_the_maps_crs(los_map, tmp_path):
+    # a polygon saved by QGIS in the map's CRS carries a "crs" member; rows 1-3, columns 2-5 of the map
+    t = load_map(los_map).terrain
+    x0, y0 = t.transform[2], t.transform[5]
+    ring = [[x0 + 60, y0 - 30], [x0 + 180, y0 - 30], [x0 + 180, y0 - 120], [x0 + 60, y0 - 120], [x0 + 60, y0 - 30]]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "FeatureCollection",
+                                "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32617"}},
+                                "features": [{"type": "Feature", "properties": {},
+                                              "geometry": {"type": "Polygon", "coordinates": [ring]}}]}))
+    pts = tmp_path / "p.geojson"
+    assert_ok(run("vantage", los_map, "--top", 3, "--within", area, "-o", pts, "--no-progress"))
+    for f in json.loads(pts.read_text())["features"]:
+        assert 1 <= f["properties"]["row"] <= 3 and 2 <= f["properties"]["col"] <= 5
+
+
 def test_bad_input(dem, los_map, tmp_path):
     bare = tmp_path / "bare.npz"
     assert_ok(run("build-graph", dem, "-o", bare, "--visibility", "none", "--no-progress"))

@@ -43,6 +43,7 @@ def command(map_file, k, min_separation, within, output, progress):
     tif = out.with_name("coverage.tif")
     if out.resolve() == tif.resolve():
         raise InvalidParameterError(f"{out}: the points file cannot be named coverage.tif (that is the raster)")
+    check_output_path(tif)  # before the counting pass, not after it
     m = load_map(map_file)
     mask = None
     if within is not None:
@@ -56,7 +57,8 @@ def command(map_file, k, min_separation, within, output, progress):
     counts = visible_cell_counts(m, progress=progress)
     cover = greedy_cover(m, k, min_separation=min_separation, within=mask, counts=counts)
     if len(cover.nodes) < k:
-        click.echo(f"warning: only {len(cover.nodes)} points are at least {min_separation:g} apart", err=True)
+        click.echo(f"warning: only {len(cover.nodes)} point{'s are' if len(cover.nodes) > 1 else ' is'} at least "
+                   f"{min_separation:g} apart; {len(cover.nodes)} written", err=True)
     doc = points_geojson(m, cover)
     seen_by = cover.seen_by.copy()
     seen_by[~m.terrain.valid] = -1
@@ -66,7 +68,8 @@ def command(map_file, k, min_separation, within, output, progress):
         write_geotiff(tmp_tif, seen_by, t.transform or (1.0, 0.0, 0.0, 0.0, 1.0, 0.0), t.crs, nodata=-1,
                       description="vantage points seeing the cell")
     valid = int(m.terrain.valid.sum())
-    click.echo(f"{len(cover.nodes)} vantage points see {cover.covered} of {valid} cells "
+    n = len(cover.nodes)
+    click.echo(f"{n} vantage point{'s see' if n > 1 else ' sees'} {cover.covered} of {valid} cells "
                f"({100 * cover.covered / max(1, valid):.1f}%); wrote {out} and {tif}")
     for i, f in enumerate(doc["features"], 1):
         p = f["properties"]

@@ -84,3 +84,26 @@ def test_bad_input(dem, los_map, tmp_path):
     assert_error(run("vantage", los_map, "--within", miss, "-o", pts), "holds no node", folder=out, before=[])
     assert_error(run("vantage", los_map, "--top", 0, "-o", pts), "--top", folder=out, before=[])
     assert listing(out) == []
+
+
+def test_a_failed_write_leaves_neither_file(los_map, tmp_path, monkeypatch):
+    import terrainnav.georef
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    out = tmp_path / "o"
+    out.mkdir()
+    monkeypatch.setattr(terrainnav.georef, "write_geotiff", full)  # the raster, written after the points
+    assert_error(run("vantage", los_map, "--top", 2, "-o", out / "p.geojson", "--no-progress"),
+                 "No space left", folder=out, before=[])
+    (out / "coverage.tif").mkdir()  # refused before the counting pass, not after it
+    assert_error(run("vantage", los_map, "--top", 2, "-o", out / "p.geojson", "--no-progress"),
+                 "coverage.tif", folder=out, before=["coverage.tif"])
+
+
+def test_fewer_points_than_asked_when_kept_apart(los_map, tmp_path):
+    pts = tmp_path / "p.geojson"
+    r = assert_ok(run("vantage", los_map, "--top", 3, "--min-separation", 1e6, "-o", pts, "--no-progress"))
+    assert "1 vantage point sees" in r.stdout and "only 1 point is at least 1e+06 apart" in r.stderr
+    assert len(json.loads(pts.read_text())["features"]) == 1

@@ -65,6 +65,9 @@ CASES = {
         "missing file": (["{missing}.npz", "-o", "{out}"], "{missing}.npz"),
         "corrupt file": (["{junk_npz}", "-o", "{out}"], "{junk_npz}"),
         "bad number": (["{map}", "-o", "{out}", "--memory-limit", "-1"], "--memory-limit"),
+        "over the memory limit": (["{vis_map}", "-o", "{out}", "--memory-limit", "6K", "--no-progress"],
+                                  "a total viewshed of 10x10 cells"),
+        "output is a file": (["{vis_map}", "-o", "{junk_json}", "--no-progress"], "{junk_json}"),
     },
     "scenario": {
         "missing file": (["{missing}.npz", "--start", "0,9", "--goal", "9,0", "--auto-obstacles", "1",
@@ -111,6 +114,15 @@ CASES = {
         "corrupt file": (["{map}", "--within", "{junk_json}", "-o", "{out}.geojson"], "{junk_json}"),
         "bad number": (["{map}", "--top", "0", "-o", "{out}.geojson"], "--top"),
         "off-map point": (["{map}", "--within", "{far_area}", "-o", "{out}.geojson"], "holds no node"),
+        "no visibility model": (["{map}", "-o", "{out}.geojson"], "no visibility model"),
+        "too many points": (["{vis_map}", "--top", "100", "-o", "{out}.geojson"], "99 nodes of the map"),
+        "too many points in the area": (["{vis_map}", "--top", "5", "--within", "{small_area}", "-o", "{out}.geojson"],
+                                        "4 nodes of the map inside the --within area"),
+        "bad separation": (["{vis_map}", "--min-separation", "-30", "-o", "{out}.geojson"], "--min-separation"),
+        "empty file": (["{vis_map}", "--within", "{empty}", "-o", "{out}.geojson"], "{empty}"),
+        "hostile area": (["{vis_map}", "--within", "{hostile_area}", "-o", "{out}.geojson"],
+                         "ring that is not >= 3 finite positions"),
+        "missing output folder": (["{vis_map}", "-o", "{missing}/points.geojson"], "{missing}"),
     },
 }
 
@@ -118,21 +130,43 @@ TABLE = [(cmd, kind) for cmd, kinds in CASES.items() for kind in kinds]
 
 
 @pytest.fixture
-def inputs(tmp_path, map_file, scenario_file, dem):
+def vis_map_file(tmp_path, map_file):
+    """``map_file`` (99 nodes) with a ``los`` visibility model and no stored visibility."""
+    from terrainnav.map import Map, load_map, save_map
+    from terrainnav.visibility import VisibilityModel
+
+    m = load_map(map_file)
+    p = tmp_path / "vis.npz"
+    save_map(Map(m.terrain, m.graph, visibility_model=VisibilityModel("los", observer_height=2.0, max_range=3)), p)
+    return p
+
+
+@pytest.fixture
+def inputs(tmp_path, map_file, vis_map_file, scenario_file, dem):
     (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04" + bytes(range(256)) * 4)
     (tmp_path / "junk.json").write_text('{"format": "terrainnav-scenario", "edges": [[0, 1, ')
     (tmp_path / "junk.tif").write_bytes(b"II*\x00" + b"\xff" * 300)
     (tmp_path / "reals.json").write_text(json.dumps([[0], [99]]))  # obstacle 99 does not exist
     (tmp_path / "far.geojson").write_text(json.dumps({"type": "Polygon", "coords": "rowcol",
                                                       "coordinates": [[[500, 500], [500, 510], [510, 500], [500, 500]]]}))
-    return {"map": map_file, "scenario": scenario_file, "dem": dem, "missing": tmp_path / "nothing",
+    (tmp_path / "small.geojson").write_text(json.dumps({"type": "Polygon", "coords": "rowcol",
+                                                        "coordinates": [[[0, 0], [0, 2], [2, 2], [2, 0], [0, 0]]]}))
+    (tmp_path / "hostile.geojson").write_text(json.dumps({"type": "Feature", "coords": "rowcol", "geometry": {
+        "type": "Polygon", "coordinates": [[[0, 0], [0, float("nan")], [1e308, "1"]]]}}))
+    (tmp_path / "empty.geojson").write_bytes(b"")
+    return {"map": map_file, "vis_map": vis_map_file, "scenario": scenario_file, "dem": dem,
+            "missing": tmp_path / "nothing", "small_area": tmp_path / "small.geojson",
+            "hostile_area": tmp_path / "hostile.geojson", "empty": tmp_path / "empty.geojson",
             "junk_npz": tmp_path / "junk.npz", "junk_json": tmp_path / "junk.json",
             "junk_tif": tmp_path / "junk.tif", "reals": tmp_path / "reals.json", "far_area": tmp_path / "far.geojson", "out": tmp_path / "result"}
 
 
 @pytest.mark.parametrize("command, kind", TABLE, ids=[f"{c}-{k.replace(' ', '-')}" for c, k in TABLE])
 def test_bad_input(command, kind, inputs, tmp_path, monkeypatch):
+    from terrainnav import _validation
+
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(_validation, "_memory_limit", None)  # a --memory-limit run in this process is undone after
     args, names = CASES[command][kind]
     args = [a.format(**inputs) for a in args]
     before = listing(tmp_path)
@@ -145,7 +179,9 @@ def test_every_command_is_in_the_table():
 
     assert set(CASES) == set(COMMANDS)
     assert all(len(kinds) >= 3 for cmd, kinds in CASES.items() if cmd != "experiment")
-    assert np.all([k in ("missing file", "corrupt file", "bad number", "off-map point", "off-map waypoint",
-                         "nodata waypoint", "repeated waypoint", "too many waypoints")
+    assert np.all([k in ("missing file", "corrupt file", "empty file", "bad number", "bad separation", "off-map point",
+                         "off-map waypoint", "nodata waypoint", "repeated waypoint", "too many waypoints",
+                         "no visibility model", "too many points", "too many points in the area", "hostile area",
+                         "missing output folder", "output is a file", "over the memory limit")
                    for kinds in CASES.values() for k in kinds])
     assert len(MANY_VIA) == 26

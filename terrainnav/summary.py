@@ -30,7 +30,8 @@ def map_summary(m, path=None, top=TOP_VANTAGE) -> dict:
     and the ``top`` best vantage points: node, row, col, lon, lat, count
     (edges it sees), in the order of the greedy cover of cells
     (:func:`terrainnav.vantage_cover.ranked_nodes`; without a visibility model,
-    the top counts), ties to the lower node id).
+    or when its counting pass is too costly, the greedy cover of edges of
+    :func:`terrainnav.vantage.best_vantage_points`), as ``preview`` draws them.
     """
     t, g, v = m.terrain, m.graph, m.visibility
     cost = g.cost
@@ -77,8 +78,11 @@ def map_summary(m, path=None, top=TOP_VANTAGE) -> dict:
         from .vantage_cover import ranked_nodes
 
         ranked = ranked_nodes(m, top)  # the greedy cover of cells, as preview draws it
-        order = (np.lexsort((np.arange(len(counts)), -counts))[:top] if ranked is None
-                 else np.asarray(ranked, dtype=np.int64))
+        if ranked is None:  # no model, or its counting pass too costly: the greedy cover of edges, as preview
+            from .vantage import best_vantage_points
+
+            ranked = [node for node, _, _ in best_vantage_points(v, top, g)]
+        order = np.asarray(ranked, dtype=np.int64)
         best = []
         rc = g.node_rc
         if lonlat and rc is not None and len(order):

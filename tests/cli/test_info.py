@@ -49,6 +49,44 @@ def test_vantage_points_are_the_greedy_cover(dem, tmp_path):
         assert p["lon"] is not None and -84 < p["lon"] < -75  # UTM 17N, near its central meridian (-81)
 
 
+def _greedy_edges(m, k):
+    """Greedy cover of edges by plain sets: each pick the node seeing the most uncovered edges
+    beyond its own incident ones (ties to the lower node id); stops when nothing is new."""
+    g, vis = m.graph, m.visibility
+    rows = [set(vis.row(v).tolist()) - set(g.incident_edges(v).tolist()) for v in range(g.n_nodes)]
+    seen, out = set(), []
+    for _ in range(k):
+        gains = [len(r - seen) for r in rows]
+        v = int(np.argmax(gains))
+        if gains[v] == 0 and out:
+            break
+        out.append(v)
+        seen |= set(vis.row(v).tolist())
+    return out
+
+
+def test_info_and_preview_list_one_ranking(map_file, dem, tmp_path):
+    # without a visibility model (map_file: random rows) both fall back to the greedy cover of edges;
+    # with one, both list the greedy cover of cells; never the top counts
+    from terrainnav.vantage_cover import greedy_cover
+
+    los = tmp_path / "los.npz"
+    assert_ok(run("build-graph", dem, "-o", los, "--visibility", "los", "--observer-height", 2, "--max-range", 4,
+                  "--no-progress"))
+    for p in (map_file, los):
+        m = load_map(p)
+        info = [q["node"] for q in json.loads(assert_ok(run("info", p, "--json")).stdout)["visibility"]["vantage_points"]]
+        prev = json.loads(assert_ok(run("preview", p, "-o", tmp_path / "v.png", "--top", 5, "--json")).stdout)
+        if m.visibility_model is None:
+            want = _greedy_edges(m, 10)
+        else:
+            c = greedy_cover(m, 10)
+            want = [v for i, v in enumerate(c.nodes) if i == 0 or c.gains[i] > 0]
+        top = np.lexsort((np.arange(m.graph.n_nodes), -m.visibility.counts()))[:len(want)].tolist()
+        assert info == want and want != top
+        assert [q["node"] for q in prev["places"]] == want[:5]
+
+
 def test_lonlat_bounds_of_a_geographic_map(tmp_path, make_geotiff):
     z = np.add.outer(np.arange(5.0), np.arange(6.0))
     p = make_geotiff(tmp_path, z, crs="EPSG:4326", transform=(0.01, 0, -84.0, 0, -0.01, 36.6))

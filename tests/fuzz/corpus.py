@@ -182,3 +182,22 @@ def geojson_seeds() -> dict:
           "features": [{"type": "Feature", "geometry": {"type": "Polygon",
                                                         "coordinates": [[[a, b] for a, b in zip(lon, lat)]]}}]}
     return {"rowcol.geojson": rowcol, "xy.geojson": mapxy, "lonlat.geojson": ll}
+
+
+def within_seeds() -> dict:
+    """``vantage --within`` areas on :func:`seed_map`: the obstacle seeds, a bare Polygon, and
+    polygons with a ``crs`` member (the map's CRS, and CRS84) as QGIS writes them."""
+    seeds = dict(geojson_seeds())
+    sq = seeds["rowcol.geojson"]["features"][0]["geometry"]["coordinates"]
+    xy = seeds["xy.geojson"]["features"][0]["geometry"]["coordinates"][0]
+    ll = seeds["lonlat.geojson"]["features"][0]["geometry"]["coordinates"]
+
+    def named(ring, name):
+        return {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": name}},
+                "features": [{"type": "Feature", "properties": {}, "geometry": {"type": "Polygon",
+                                                                                "coordinates": ring}}]}
+
+    seeds["polygon.geojson"] = {"type": "Polygon", "coords": "rowcol", "coordinates": sq}
+    seeds["utm-crs.geojson"] = named(xy, "urn:ogc:def:crs:EPSG::32617")
+    seeds["crs84.geojson"] = named(ll, "urn:ogc:def:crs:OGC:1.3:CRS84")
+    return seeds

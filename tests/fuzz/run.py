@@ -20,7 +20,7 @@ import harness  # noqa: E402
 import targets  # noqa: E402
 
 #: Relative share of the cases per target (CLI cases are slower, so fewer).
-SHARES = {"dem": 3, "map": 3, "scenario": 3, "realizations": 1, "geojson": 1, "bbox": 1, "dem-response": 1}
+SHARES = {"dem": 3, "map": 3, "scenario": 3, "realizations": 1, "geojson": 1, "within": 1, "bbox": 1, "dem-response": 1}
 
 
 def all_targets():

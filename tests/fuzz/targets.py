@@ -252,6 +252,40 @@ def check_geojson(name, data):
                            {"o.geojson": data}, {"name": name})
 
 
+def within_inputs():
+    return json_inputs(corpus.within_seeds())
+
+
+def check_within(name, data):
+    """The ``vantage --within`` loader: read the file, then the nodes inside its polygons; an
+    accepted area must be a mask of the map's nodes that the greedy cover can be restricted to."""
+    import numpy as np
+
+    from terrainnav._io import read_json
+    from terrainnav.errors import InvalidParameterError
+    from terrainnav.map import Map
+    from terrainnav.vantage_cover import greedy_cover, within_mask
+    from terrainnav.visibility import VisibilityModel
+
+    m = corpus.seed_map()
+    with _Folder() as d:
+        p = d / "area.geojson"
+        p.write_bytes(data)
+        ok, mask = check_library_call(
+            "within", lambda: within_mask(m.terrain, m.graph, read_json(p, "--within", InvalidParameterError),
+                                          src=p.name), (InvalidParameterError,), [p.name], {"area.geojson": data},
+            {"name": name})
+        if ok:
+            def use():
+                assert mask.dtype == bool and mask.shape == (m.graph.n_nodes,) and mask.any()
+                vm = Map(m.terrain, m.graph, visibility_model=VisibilityModel("gate", max_range=2))
+                c = greedy_cover(vm, 1, within=mask)
+                assert mask[c.nodes[0]]
+
+            check_library_call("within", use, (), [], {"area.geojson": data}, {"name": name, "stage": "use"},
+                               count=False)
+
+
 # -- bounding boxes and the DEM API's answers --------------------------------------------
 BBOX_SEEDS = [b"-84.399,36.696,-84.395,36.699", b"-84.3,36.5,-84.2,36.6", b"-180,-90,180,90", b"0,0,1e-9,1e-9",
               b"-84.395,36.699,-84.399,36.696", b"1e308,0,1e309,1", b" -84.4 , 36.69 ,-84.39,36.7 "]
@@ -313,6 +347,7 @@ LIBRARY_TARGETS = {
     "scenario": (scenario_inputs, check_scenario),
     "realizations": (realization_inputs, check_realizations),
     "geojson": (geojson_inputs, check_geojson),
+    "within": (within_inputs, check_within),
     "bbox": (bbox_inputs, check_bbox),
     "dem-response": (response_inputs, check_response),
 }
@@ -332,7 +367,7 @@ def replay(target, case_dir: Path, meta: dict):
         check_bbox(files["bbox.txt"], meta["dem"])
     elif target == "dem-response":
         check_response(files["answer.tif"], meta.get("type", 0))
-    elif target in ("realizations", "geojson"):
+    elif target in ("realizations", "geojson", "within"):
         LIBRARY_TARGETS[target][1](meta.get("name", name), data)
     else:
         from cli_targets import replay_cli

@@ -11,7 +11,7 @@ import harness
 import targets
 
 #: Inputs per target in the quick profile.
-QUICK = {"dem": 60, "map": 60, "scenario": 60, "realizations": 30, "geojson": 30, "bbox": 40, "dem-response": 40}
+QUICK = {"dem": 60, "map": 60, "scenario": 60, "realizations": 30, "geojson": 30, "within": 30, "bbox": 40, "dem-response": 40}
 
 
 def _all_targets():

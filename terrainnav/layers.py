@@ -85,20 +85,34 @@ def visible_counts(visibility, graph, shape):
     return out
 
 
-def layer_arrays(m, layers=LAYERS, progress=False) -> dict:
-    """``{name: (array, dtype, nodata)}`` of the ``layers`` of map ``m`` (``visible`` when it can be
-    counted, ``visible_cells`` when the map has a visibility model)."""
+def skipped_layers(m, layers=LAYERS) -> dict:
+    """``{name: why}`` of the ``layers`` map ``m`` cannot have: ``visible`` without visibility (or
+    when counting every node's view on demand is too costly), ``visible_cells`` without a model."""
     from .summary import full_rows_affordable
 
+    out = {}
+    if "visible" in layers and (m.visibility is None or not full_rows_affordable(m)):
+        out["visible"] = ("the map has no visibility" if m.visibility is None else
+                          "counting every node's view on demand is too costly (store it: build-graph "
+                          "--store-visibility always)")
+    if "visible_cells" in layers and m.visibility_model is None:
+        out["visible_cells"] = "the map has no visibility model (build-graph --visibility gate|los)"
+    return out
+
+
+def layer_arrays(m, layers=LAYERS, progress=False) -> dict:
+    """``{name: (array, dtype, nodata)}`` of the ``layers`` of map ``m`` (``visible`` when it can be
+    counted, ``visible_cells`` when the map has a visibility model; see :func:`skipped_layers`)."""
     t, g = m.terrain, m.graph
     if g.node_rc is None or tuple(g.grid_shape or t.shape) != tuple(t.shape):
         raise InvalidParameterError("layers need a grid graph of the map's terrain")
+    skip = skipped_layers(m, layers)
     out = {"elevation": (np.where(t.valid, t.elevation, np.nan), "float32", NODATA_FLOAT),
            "slope": (horn_slope(t.elevation, t.valid, t.cell_size), "float32", NODATA_FLOAT),
            "cost": (mean_outgoing_cost(g, t.shape), "float32", NODATA_FLOAT)}
-    if "visible" in layers and m.visibility is not None and full_rows_affordable(m):
+    if "visible" in layers and "visible" not in skip:
         out["visible"] = (visible_counts(m.visibility, g, t.shape), "int32", NODATA_INT)
-    if "visible_cells" in layers and m.visibility_model is not None:
+    if "visible_cells" in layers and "visible_cells" not in skip:
         from .coverage import node_grid, visible_cell_counts
 
         cells = node_grid(m, visible_cell_counts(m, progress=progress), nodata=NODATA_INT)
@@ -114,7 +128,8 @@ def write_layers(m, folder, *, layers=LAYERS, progress=False) -> list:
     m : Map or path
         A map (or map file) whose terrain has an affine transform.
     folder : path
-        Output folder; ``<name>.tif`` for each layer.
+        Output folder; ``<name>.tif`` for each layer.  Made if missing (its
+        parent must exist); checked before any layer is computed.
     layers : sequence of str
         Which of :data:`LAYERS`; ``visible`` is skipped when the map has no
         visibility (or its every view is too costly to count on demand),
@@ -138,12 +153,18 @@ def write_layers(m, folder, *, layers=LAYERS, progress=False) -> list:
     t = m.terrain
     if t.transform is None:
         raise InvalidParameterError("layers need a georeferenced map (an affine transform); this map has none")
-    arrays = {k: v for k, v in layer_arrays(m, layers, progress).items() if k in layers}
     folder = Path(folder)
-    made = not folder.exists()
     if folder.exists() and not folder.is_dir():
         raise FileExistsError(f"{folder}: exists and is not a folder")
-    folder.mkdir(parents=True, exist_ok=True)
+    if not folder.parent.is_dir():
+        raise FileNotFoundError(f"{folder}: parent folder {folder.parent} does not exist")
+    skip = skipped_layers(m, layers)
+    if folder.exists():  # before the (slow) counting pass, not after it
+        for name in (n for n in layers if n not in skip):
+            check_output_path(folder / f"{name}.tif")
+    arrays = {k: v for k, v in layer_arrays(m, layers, progress).items() if k in layers}
+    made = not folder.exists()
+    folder.mkdir(exist_ok=True)
     paths = [folder / f"{name}.tif" for name in arrays]
     try:
         for p in paths:

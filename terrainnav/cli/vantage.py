@@ -43,6 +43,8 @@ def command(map_file, k, min_separation, within, output, progress):
     tif = out.with_name("coverage.tif")
     if out.resolve() == tif.resolve():
         raise InvalidParameterError(f"{out}: the points file cannot be named coverage.tif (that is the raster)")
+    if out.suffix.lower() not in (".geojson", ".json"):
+        raise InvalidParameterError(f"{out}: the points are GeoJSON; name the file .geojson or .json")
     check_output_path(tif)  # before the counting pass, not after it
     m = load_map(map_file)
     mask = None

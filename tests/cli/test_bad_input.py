@@ -123,6 +123,7 @@ CASES = {
         "hostile area": (["{vis_map}", "--within", "{hostile_area}", "-o", "{out}.geojson"],
                          "ring that is not >= 3 finite positions"),
         "missing output folder": (["{vis_map}", "-o", "{missing}/points.geojson"], "{missing}"),
+        "bad output name": (["{vis_map}", "-o", "{out}.tif"], "name the file .geojson or .json"),
     },
 }
 
@@ -182,6 +183,6 @@ def test_every_command_is_in_the_table():
     assert np.all([k in ("missing file", "corrupt file", "empty file", "bad number", "bad separation", "off-map point",
                          "off-map waypoint", "nodata waypoint", "repeated waypoint", "too many waypoints",
                          "no visibility model", "too many points", "too many points in the area", "hostile area",
-                         "missing output folder", "output is a file", "over the memory limit")
+                         "missing output folder", "output is a file", "bad output name", "over the memory limit")
                    for kinds in CASES.values() for k in kinds])
     assert len(MANY_VIA) == 26

@@ -30,10 +30,12 @@ from harness import RECORDER, Hang, c_stderr, message_problem, time_limit
 
 #: Inputs per command in the quick profile (``make test``).
 QUICK = {"cli-info": 8, "cli-preview": 4, "cli-plan": 12, "cli-simulate": 10, "cli-scenario": 8,
-         "cli-build-graph": 8, "cli-export-scenario": 4, "cli-tune-lambda": 2, "cli-experiment": 4}
+         "cli-build-graph": 8, "cli-export-scenario": 4, "cli-tune-lambda": 2, "cli-experiment": 4,
+         "cli-vantage": 8, "cli-layers": 4}
 #: Relative share of the ``make fuzz`` cases.
 SHARES = {"cli-info": 1, "cli-preview": 0.3, "cli-plan": 1, "cli-simulate": 1, "cli-scenario": 0.7,
-          "cli-build-graph": 0.7, "cli-export-scenario": 0.2, "cli-tune-lambda": 0.1, "cli-experiment": 0.2}
+          "cli-build-graph": 0.7, "cli-export-scenario": 0.2, "cli-tune-lambda": 0.1, "cli-experiment": 0.2,
+          "cli-vantage": 0.5, "cli-layers": 0.3}
 SECONDS = 90
 
 HOSTILE = ["", "-1", "0", "1", "2", "3", "99999999999999999999", "1e308", "nan", "inf", "-inf", "abc", "1,2",
@@ -59,10 +61,10 @@ def _file(draw, kind, clean=False):
         data = seeds[name]
         return name, draw(S.mutated_bytes(data, 3)) if mutate else data
     seeds = {"scenario": corpus.scenario_seeds, "realizations": corpus.realization_seeds,
-             "geojson": corpus.geojson_seeds}[kind]()
+             "geojson": corpus.geojson_seeds, "within": corpus.within_seeds}[kind]()
     name = draw(st.sampled_from(sorted(seeds)))
     doc, edit = draw(S.mutated_json(seeds[name], 2)) if mutate else (seeds[name], None)
-    fname = {"scenario": "s.json", "realizations": "r.json", "geojson": "o.geojson"}[kind]
+    fname = {"scenario": "s.json", "realizations": "r.json", "geojson": "o.geojson", "within": "area.geojson"}[kind]
     return fname, S.dump_json(doc, edit, lambda n: n // 2)
 
 
@@ -286,7 +288,8 @@ def _listing(d: Path):
 
 #: What each command writes, by the option or argument naming the output.
 KINDS = {"preview": "image", "plan": None, "simulate": "csv", "scenario": "scenario", "build-graph": "map",
-         "export-scenario": "scenario", "tune-lambda": "folder", "experiment": "folder"}
+         "export-scenario": "scenario", "tune-lambda": "folder", "experiment": "folder", "vantage": "geojson",
+         "layers": "folder"}
 
 
 def _kind(argv, out):
@@ -294,12 +297,14 @@ def _kind(argv, out):
     if cmd == "plan":
         opt = argv[argv.index(out) - 1]
         return {"--preview": "image", "--geojson": "geojson", "--gpx": "gpx"}[opt]
+    if cmd == "vantage" and Path(out).name == "coverage.tif":
+        return "tif"
     return KINDS[cmd]
 
 
 #: Names an output of each kind must have (None: any name).
 SUFFIXES = {"image": (".png", ".pdf", ".svg"), "geojson": (".geojson", ".json"), "gpx": (".gpx",),
-            "map": (".npz",), "scenario": (".json",), "csv": None, "folder": None}
+            "map": (".npz",), "scenario": (".json",), "csv": None, "folder": None, "tif": (".tif",)}
 
 
 def _valid_output(path: Path, kind: str) -> str | None:
@@ -332,6 +337,11 @@ def _valid_output(path: Path, kind: str) -> str | None:
             from terrainnav.map import load_map
 
             load_map(path)
+        elif kind == "tif":
+            import rasterio
+
+            with rasterio.open(path) as ds:
+                assert ds.count == 1 and ds.read(1).min() >= -1, "not a count raster"
     except Exception as err:  # noqa: BLE001 - reported
         return f"{path.name}: invalid output ({type(err).__name__}: {str(err)[:200]})"
     return None
@@ -457,6 +467,10 @@ CLI_TARGETS = {name: _target(name, strategy) for name, strategy in [
     ("cli-simulate", simulate_case), ("cli-scenario", scenario_case), ("cli-build-graph", build_graph_case),
     ("cli-export-scenario", export_scenario_case), ("cli-tune-lambda", tune_lambda_case),
     ("cli-experiment", experiment_case)]}
+
+from cli_gis import GIS_CASES  # noqa: E402 - vantage and layers, in their own module (they use the helpers above)
+
+CLI_TARGETS.update({name: _target(name, strategy) for name, strategy in GIS_CASES})
 
 
 def replay_cli(target, case_dir: Path, meta: dict):

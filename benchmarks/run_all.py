@@ -1,6 +1,6 @@
 """Run every benchmark script's ``--quick`` mode, one child process each (``make bench``).
 
-    python benchmarks/run_all.py [--only graph,planner,rpp,optimal,visibility,tuning,baselines]
+    python benchmarks/run_all.py [--only graph,planner,rpp,optimal,visibility,cumulative,tuning,baselines]
 
 Each script prints its own figures; this prints a header per script, its wall
 time, and exits non-zero when any script failed.  The full runs (what
@@ -24,6 +24,7 @@ SCRIPTS = {
     "rpp": "bench_rpp.py",
     "optimal": "bench_optimal.py",
     "visibility": "bench_visibility.py",
+    "cumulative": "bench_cumulative.py",
     "tuning": "tuning_study.py",
     "baselines": "bench_baselines.py",
 }

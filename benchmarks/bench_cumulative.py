@@ -21,8 +21,9 @@ and targets on the ground (Whitebox has no target height):
 * Timing: ours counts, for every cell, the cells it sees; Whitebox, at
   resolution factor 1, runs one viewshed from every cell ("station") and counts,
   for every cell, the stations that see it.  Both decide the same all-pairs
-  relation; ours is also timed with the heights swapped (observer 0 m, target
-  20 m), whose counts are Whitebox's relation transposed.  ``--factor F``
+  relation.  Ours is also timed with the heights swapped (observer 0 m, target
+  20 m): a sight line is the same segment either way, so those counts are,
+  for every cell, the cells that see it from 20 m up, Whitebox's quantity.  ``--factor F``
   times Whitebox on every F-th row and column only and scales its times by
   the ratio of cells to stations (said so in the output).
 * Accuracy: Whitebox's index times its number of stations (rows and columns
@@ -31,8 +32,11 @@ and targets on the ground (Whitebox has no target height):
   neighbours and counts the cells on a station's diagonals twice (once per
   octant); ours counts the first always and the second once.  The difference
   is given as is and with Whitebox's conventions applied to our viewsheds, which
-  leaves its approximation (view angles interpolated from the two cells
-  nearer the station, and its range cut) alone.
+  leaves its approximation (a cell's horizon interpolated from the two cells
+  nearer the station) alone.  A first line checks those conventions on flat
+  grids, where every cell sees every other and its output is conventions only.
+* At a range, Whitebox is also timed at resolution factor 8 with and without
+  ``max_dist``, to show what the range saves it.
 """
 
 from __future__ import annotations
@@ -109,6 +113,20 @@ def summed_viewsheds(z, obs, max_range):
     return plain, conv
 
 
+def conventions(wb, threads, workdir):
+    """On flat grids (every cell visible from everywhere) Whitebox's output is its conventions alone."""
+    worst, cases = 0.0, ((7, 9, 1, None), (12, 10, 3, None), (21, 21, 1, 6), (80, 80, 4, 32))
+    for H, W, factor, rng in cases:
+        z = np.zeros((H, W))
+        obs = stations(z.shape, factor)
+        got = np.asarray(Whitebox(wb, z, 100.0, threads, workdir).index(factor, rng).to_numpy(dtype="float64"))
+        _, conv = summed_viewsheds(z, obs, rng)
+        worst = max(worst, float(np.abs(got * len(obs) - conv).max()))
+    names = ", ".join(f"{H}x{W} factor {f} range {r or 'unlimited'}" for H, W, f, r in cases)
+    print(f"flat grids ({names}): Whitebox's counts minus our viewsheds under its conventions, "
+          f"max |diff| {worst:.2g} stations")
+
+
 def versus(wbt, size, factor=1, accuracy_factor=1, repeat=3):
     z, cs = jacksboro(size)
     cell = float(np.sqrt(cs[0] * cs[1]))
@@ -136,6 +154,10 @@ def versus(wbt, size, factor=1, accuracy_factor=1, repeat=3):
           f"{c:.3f} s cpu (mean {counts.mean():.0f} cells seen); swapped heights {sw:.3f} s wall, {sc:.3f} s cpu; "
           f"Whitebox {gw:.3f} s wall, {gc:.3f} s cpu{est}: Whitebox/ours {gw / w:.2f} wall, {gc / c:.2f} cpu; "
           f"best of {repeat}; {load()}")
+    if rng is not None:
+        (_, with_r), _ = timed(lambda: wbt.index(8, rng), 2)
+        (_, without), _ = timed(lambda: wbt.index(8, None), 2)
+        print(f"  Whitebox at resolution factor 8: {with_r:.3f} s cpu with the range, {without:.3f} s cpu without")
     accuracy(wbt, z, rng, accuracy_factor, swapped)
 
 
@@ -182,6 +204,7 @@ def main(argv=None):
     print(f"\n== total viewshed vs WhiteboxTools VisibilityIndex (whitebox-workflows {version('whitebox-workflows')}), "
           f"{threads} threads each ==")
     with tempfile.TemporaryDirectory() as tmp:
+        conventions(wb, threads, tmp)
         for size in sizes:
             z, cs = jacksboro(size)
             wbt = Whitebox(wb, z, float(np.sqrt(cs[0] * cs[1])), threads, tmp)

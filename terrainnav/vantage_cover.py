@@ -76,6 +76,9 @@ def greedy_cover(m, k, *, min_separation=None, within=None, counts=None, progres
         Candidate nodes (:func:`within_mask`); all nodes by default.
     counts : ndarray, optional
         :func:`~terrainnav.coverage.visible_cell_counts` of ``m``, if known.
+    progress : bool
+        Progress bars on stderr: the counting pass (when ``counts`` is not
+        given), then the picks, with the viewsheds recomputed so far.
 
     Examples
     --------
@@ -117,27 +120,45 @@ def greedy_cover(m, k, *, min_separation=None, within=None, counts=None, progres
     alive = cand.copy()
     nodes, gains, seen = [], [], []
     evaluations = 0
-    while heap and len(nodes) < k:
-        neg, v, stamp = heapq.heappop(heap)
-        if not alive[v]:
-            continue
-        r0, c0 = int(rc[v, 0]), int(rc[v, 1])
-        if stamp < len(nodes):  # a stale bound: recompute against the current cover
+    bar = _bar(k, progress)
+    try:
+        while heap and len(nodes) < k:
+            neg, v, stamp = heapq.heappop(heap)
+            if not alive[v]:
+                continue
+            r0, c0 = int(rc[v, 0]), int(rc[v, 1])
+            if stamp < len(nodes):  # a stale bound: recompute against the current cover
+                rlo, clo, win = _window(s, r0, c0)
+                evaluations += 1
+                gain = int((win & (seen_by[rlo:rlo + win.shape[0], clo:clo + win.shape[1]] == 0)).sum())
+                heapq.heappush(heap, (-gain, v, len(nodes)))
+                if bar is not None and evaluations % 64 == 0:
+                    bar.set_postfix(viewsheds=evaluations)
+                continue
             rlo, clo, win = _window(s, r0, c0)
-            evaluations += 1
-            gain = int((win & (seen_by[rlo:rlo + win.shape[0], clo:clo + win.shape[1]] == 0)).sum())
-            heapq.heappush(heap, (-gain, v, len(nodes)))
-            continue
-        rlo, clo, win = _window(s, r0, c0)
-        seen_by[rlo:rlo + win.shape[0], clo:clo + win.shape[1]] += win
-        nodes.append(v)
-        gains.append(-neg)
-        seen.append(int(counts[v]))
-        alive[v] = False
-        if sep is not None and sep > 0:
-            d2 = ((rc[:, 0] - r0) * cs[0]) ** 2 + ((rc[:, 1] - c0) * cs[1]) ** 2
-            alive &= d2 >= sep * sep
+            seen_by[rlo:rlo + win.shape[0], clo:clo + win.shape[1]] += win
+            nodes.append(v)
+            gains.append(-neg)
+            seen.append(int(counts[v]))
+            alive[v] = False
+            if sep is not None and sep > 0:
+                d2 = ((rc[:, 0] - r0) * cs[0]) ** 2 + ((rc[:, 1] - c0) * cs[1]) ** 2
+                alive &= d2 >= sep * sep
+            if bar is not None:
+                bar.set_postfix(viewsheds=evaluations, refresh=False)
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
     return Cover(nodes, gains, seen, seen_by, evaluations)
+
+
+def _bar(k, progress):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=k, desc="greedy cover", unit="point")
 
 
 #: :func:`ranked_nodes` runs the greedy cover only below this many sight-line tests (a few seconds).

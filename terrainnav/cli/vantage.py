@@ -57,7 +57,7 @@ def command(map_file, k, min_separation, within, output, progress):
         where = " inside the --within area" if mask is not None else ""
         raise InvalidParameterError(f"--top {k} is more than the {n_cand} nodes of the map{where}")
     counts = visible_cell_counts(m, progress=progress)
-    cover = greedy_cover(m, k, min_separation=min_separation, within=mask, counts=counts)
+    cover = greedy_cover(m, k, min_separation=min_separation, within=mask, counts=counts, progress=progress)
     if len(cover.nodes) < k:
         click.echo(f"warning: only {len(cover.nodes)} point{'s are' if len(cover.nodes) > 1 else ' is'} at least "
                    f"{min_separation:g} apart; {len(cover.nodes)} written", err=True)

@@ -107,3 +107,10 @@ def test_fewer_points_than_asked_when_kept_apart(los_map, tmp_path):
     r = assert_ok(run("vantage", los_map, "--top", 3, "--min-separation", 1e6, "-o", pts, "--no-progress"))
     assert "1 vantage point sees" in r.stdout and "only 1 point is at least 1e+06 apart" in r.stderr
     assert len(json.loads(pts.read_text())["features"]) == 1
+
+
+def test_progress_of_both_phases(los_map, tmp_path):
+    r = assert_ok(run("vantage", los_map, "--top", 2, "-o", tmp_path / "p.geojson"))
+    assert "total viewshed" in r.stderr and "greedy cover" in r.stderr and "2/2" in r.stderr
+    r = assert_ok(run("vantage", los_map, "--top", 2, "-o", tmp_path / "p.geojson", "--no-progress"))
+    assert r.stderr == ""

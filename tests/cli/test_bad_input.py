@@ -124,6 +124,8 @@ CASES = {
                          "ring that is not >= 3 finite positions"),
         "missing output folder": (["{vis_map}", "-o", "{missing}/points.geojson"], "{missing}"),
         "bad output name": (["{vis_map}", "-o", "{out}.tif"], "name the file .geojson or .json"),
+        "over the memory limit": (["{vis_map}", "-o", "{out}.geojson", "--memory-limit", "6K", "--no-progress"],
+                                  "a total viewshed of 10x10 cells"),
     },
 }
 

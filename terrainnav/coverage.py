@@ -23,6 +23,15 @@ from .visibility.options import curvature_coefficient, tolerance, window_half
 
 #: Fixed number of work tasks of one counting pass (each owns one count row).
 TASKS = 16
+#: The sweep (``method="sweep"``) is chosen for ``los`` ranges of at least this many cells (major axis).
+SWEEP_MIN_RANGE = 48
+#: Sweep: observers per run, direction bins per range cell, columns between two kept bounds.
+_RUN = 256
+_BINS_PER_CELL = 0.5
+_HIST_STEP = 4
+#: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
+_MARGIN = 1e-12
+METHODS = ("auto", "sweep", "offsets")
 #: At most this many kernel calls (progress steps) per pass ...
 _CHUNKS = 64
 #: ... each testing at least this many observer/target pairs (a parallel call costs thread wake-ups).
@@ -83,23 +92,47 @@ def pair_work(terrain, model) -> float:
     return n * min(n, area)
 
 
-def cell_counts(terrain, model, *, progress=False, memory_limit=None):
+def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="auto", stats=None):
     """Cells visible from every cell of ``terrain`` under ``model``: int64 (H, W), 0 on nodata.
 
     ``memory_limit`` (bytes) defaults to :func:`terrainnav._validation.memory_limit`;
     the per-task count rows are estimated against it first (BudgetExceeded).
+    ``method`` (``los`` only; the answer is the same): ``"offsets"`` tests
+    every pair offset by offset; ``"sweep"`` settles most pairs by horizon
+    bounds and tests the rest (no curvature); ``"auto"`` takes the sweep for
+    ranges of :data:`SWEEP_MIN_RANGE` cells or more.  ``stats``, a dict,
+    receives the sweep's pair counts (proven visible, tested exactly, of
+    them visible, crossing tests).
     """
+    if method not in METHODS:
+        raise InvalidParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     s = _Setup(terrain, model)
     n = s.H * s.W
     valid = np.isfinite(s.h)
     if model.model == "gate":
         counts = _gate_counts(s, valid, progress, memory_limit)
+    elif _use_sweep(s, method):
+        from .coverage_sweep import sweep_cell_counts
+
+        counts = sweep_cell_counts(s, progress, memory_limit, stats)
     else:
         counts = _los_counts(s, progress, memory_limit)
     counts = counts.reshape(s.H, s.W)
     counts[~valid] = 0
     assert counts.size == n
     return counts
+
+
+def _use_sweep(s, method):
+    if method == "offsets":
+        return False
+    if s.kc != 0.0:
+        if method == "sweep":
+            raise InvalidParameterError("the sweep does not model curvature; use method='offsets'")
+        return False
+    if method == "sweep":
+        return True
+    return math.isfinite(s.range2) and min(max(s.half), max(s.H, s.W) - 1) >= SWEEP_MIN_RANGE
 
 
 def _bar(total, desc, progress):

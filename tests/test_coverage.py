@@ -61,6 +61,47 @@ def test_counts_equal_summed_viewsheds(terrain, model):
     assert np.array_equal(cell_counts(terrain, model), _oracle(terrain, model))
 
 
+@st.composite
+def sweep_models(draw):
+    oh = draw(st.sampled_from([0.0, 0.5, 2.0, 20.0]))
+    th = draw(st.sampled_from([0.0, oh, 1.0]))
+    rng = draw(st.sampled_from([None, 0.0, 1.0, 2.0, 3.6, 5.0, 9.0]))
+    return VisibilityModel("los", observer_height=oh, target_height=th, max_range=rng)
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids(), sweep_models())
+def test_sweep_equals_summed_viewsheds(terrain, model):
+    # the horizon-bound sweep proves pairs visible or hidden by bounds and tests
+    # the rest: its counts must be the oracle's exactly, ties and nodata included
+    assert np.array_equal(cell_counts(terrain, model, method="sweep"), _oracle(terrain, model))
+
+
+@pytest.mark.parametrize("seed, th", [(11, 0.0), (12, 20.0)])
+def test_sweep_bounds_settle_most_pairs(seed, th):
+    # smooth hills: most visible pairs must be proven by the bounds (the
+    # exact tests are the exception), and the counts still exact
+    rng = np.random.default_rng(seed)
+    z = rng.normal(size=(36, 40)).cumsum(axis=0).cumsum(axis=1)
+    t = Terrain.from_array(z * 2.0, cell_size=(30.0, 30.0))
+    m = VisibilityModel("los", observer_height=20.0, target_height=th, max_range=16.0)
+    stats = {}
+    got = cell_counts(t, m, method="sweep", stats=stats)
+    assert np.array_equal(got, _oracle(t, m))
+    visible_pairs = (got.sum() - got.size) // (2 if th == 20.0 else 1)
+    assert stats["proven_visible"] + stats["tested_visible"] <= visible_pairs
+    assert stats["proven_visible"] > 0.5 * visible_pairs
+    assert np.array_equal(got, cell_counts(t, m, method="offsets"))
+
+
+def test_sweep_refusals():
+    t = Terrain.from_array(np.zeros((6, 6)))
+    with pytest.raises(InvalidParameterError, match="method"):
+        cell_counts(t, VisibilityModel("los"), method="fast")
+    with pytest.raises(InvalidParameterError, match="curvature"):
+        cell_counts(t, VisibilityModel("los", curvature=True), method="sweep")
+
+
 @pytest.mark.parametrize("model", [
     VisibilityModel("los", observer_height=2.0, max_range=90.0, range_units="m", curvature=True),
     VisibilityModel("los", observer_height=5.0, target_height=1.0, max_range=4.0),
@@ -90,7 +131,10 @@ def test_rows_of_many_observers(seed, shape, model):
     z[5:8, 30:33] = np.nan
     t = Terrain.from_array(z, cell_size=(30.0, 30.0), crs="EPSG:32617",
                            transform=(30.0, 0.0, 500000.0, 0.0, -30.0, 4000000.0))
-    assert np.array_equal(cell_counts(t, model), _oracle(t, model))
+    want = _oracle(t, model)
+    assert np.array_equal(cell_counts(t, model, method="offsets"), want)
+    if not model.curvature:
+        assert np.array_equal(cell_counts(t, model, method="sweep"), want)
 
 
 def test_node_counts_and_thread_independence():
@@ -105,6 +149,8 @@ def test_node_counts_and_thread_independence():
         for n in sorted({1, old}):
             numba.set_num_threads(n)
             assert np.array_equal(visible_cell_counts(m), want)
+            assert np.array_equal(cell_counts(t, m.visibility_model, method="sweep").ravel()[
+                m.graph.node_rc[:, 0] * t.shape[1] + m.graph.node_rc[:, 1]], want)
     finally:
         numba.set_num_threads(old)
 

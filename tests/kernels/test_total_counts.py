@@ -1,7 +1,9 @@
 """The total-viewshed count kernel against summed viewsheds, also run without the JIT.
 
 Rows longer than 255 observers (counters must not wrap), short rows joined
-into one run and long rows on their own, one-way and two-way sight lines.
+into one run and long rows on their own, one-way and two-way sight lines;
+the horizon-bound sweep on the same grids (runs of 256 observers and a
+shorter last one).
 """
 
 import numpy as np
@@ -26,9 +28,10 @@ def _summed_viewsheds(t, m):
     ((7, 30), VisibilityModel("los", observer_height=5.0, target_height=1.0)),
     ((7, 30), VisibilityModel("los", observer_height=5.0, target_height=5.0)),
 ])
-def test_counts_equal_summed_viewsheds(shape, model):
+@pytest.mark.parametrize("method", ["offsets", "sweep"])
+def test_counts_equal_summed_viewsheds(shape, model, method):
     rng = np.random.default_rng(sum(shape))
     z = rng.normal(size=shape).cumsum(axis=1) + rng.integers(0, 3, size=shape)
     z[1, 5] = np.nan
     t = Terrain.from_array(z)
-    assert np.array_equal(cell_counts(t, model), _summed_viewsheds(t, model))
+    assert np.array_equal(cell_counts(t, model, method=method), _summed_viewsheds(t, model))

@@ -1,0 +1,89 @@
+"""The total viewshed by the horizon-bound sweep (:mod:`terrainnav._kernels.total_sweep`).
+
+The four cones of every observer's pairs are swept in four frames of the
+heights -- as they are, columns flipped, transposed, rows flipped then
+transposed -- each padded with ``-inf`` so that no read leaves the array.
+With equal observer and target heights a visible pair counts for both its
+cells, and only two cones are swept.  The counts are sums of integers, so
+they never depend on the threads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._validation import check_memory
+from .coverage import _BINS_PER_CELL, _HIST_STEP, _MARGIN, _RUN, TASKS, _bar
+
+#: Cones: frame, whether it leaves out the diagonals, and the major axis (0 rows, 1 columns).
+_CONES = ((0, False, 1), (1, False, 1), (2, True, 0), (3, True, 0))
+
+
+def _frame(h, f):
+    return (h, h[:, ::-1], h.T, h[::-1, :].T)[f]
+
+
+def _unframe(a, f):
+    return (a, a[:, ::-1], a.T, a.T[::-1, :])[f]
+
+
+def sweep_cell_counts(s, progress, memory_limit, stats=None):
+    """Flat int64 counts (observer's own cell included) of the ``los`` model set up in ``s`` (no curvature)."""
+    from ._kernels.total_sweep import bin_geometry, sweep_counts
+
+    m = s.model
+    oh, th = float(m.observer_height), float(m.target_height)
+    symmetric = oh == th
+    H, W = s.H, s.W
+    cones = [c for c in _CONES if not (symmetric and c[0] in (1, 3))]
+    scale = max(1.0, float(np.nanmax(np.abs(s.h)))) + abs(oh) + abs(th) if np.isfinite(s.h).any() else 1.0
+    margin = _MARGIN * scale
+    plan = []
+    for f, strict, major in cones:
+        Ht, Wt = (H, W) if major == 1 else (W, H)
+        xmax = min(Wt - 1, s.half[major] if math.isfinite(s.range2) else Wt - 1)
+        if xmax >= 1:
+            plan.append((f, strict, major, Ht, Wt, xmax))
+    if not plan:
+        return np.isfinite(s.h).ravel().astype(np.int64)
+    big = max(p[5] for p in plan)
+    B = max(1, int(round(big * _BINS_PER_CELL)))
+    hs = _HIST_STEP
+    run = min(_RUN, max(H, W))
+    per_task = 8 * run * (2 * B * (big // hs + 3) + 16)
+    P = big + 1
+    padded = (H + 2 * P) * (W + 2 * P)
+    check_memory(TASKS * padded * 4 + 8 * padded + 2 * per_task + 16 * H * W,
+                 f"a total viewshed of {H}x{W} cells (sweep, {TASKS} count rows)", limit=memory_limit)
+    geo = bin_geometry(big, B)
+    st = np.zeros((TASKS, 4), np.int64)
+    total = np.zeros((H, W), np.int64)
+    rows = sum(p[3] for p in plan)
+    bar = _bar(rows, "total viewshed (los sweep)", progress)
+    step = max(TASKS, -(-rows // 64))
+    try:
+        for f, strict, major, Ht, Wt, xmax in plan:
+            a = _frame(s.h, f)
+            hp = np.full((Ht + 2 * P, Wt + 2 * P), -np.inf)
+            hp[P:P + Ht, P:P + Wt] = np.where(np.isfinite(a), a, -np.inf)
+            rs2maj, rs2min = (s.rs2[1], s.rs2[0]) if major == 1 else (s.rs2[0], s.rs2[1])
+            acc = np.zeros((TASKS, hp.size), np.int32)
+            for r0 in range(0, Ht, step):
+                r1 = min(Ht, r0 + step)
+                sweep_counts(hp, P, r0, r1, oh, th, s.tol, margin, B, hs, xmax, geo, rs2maj, rs2min, s.range2,
+                             strict, symmetric, run, acc, st)
+                if bar is not None:
+                    bar.update(r1 - r0)
+            c = acc.sum(axis=0, dtype=np.int64).reshape(hp.shape)[P:P + Ht, P:P + Wt]
+            total += _unframe(c, f)
+            del acc, hp
+    finally:
+        if bar is not None:
+            bar.close()
+    if stats is not None:
+        tot = st.sum(axis=0)
+        stats.update(proven_visible=int(tot[0]), tested=int(tot[1]), tested_visible=int(tot[2]),
+                     crossing_tests=int(tot[3]))
+    return (total + np.isfinite(s.h)).ravel()

@@ -99,7 +99,7 @@ def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="au
     the per-task count rows are estimated against it first (BudgetExceeded).
     ``method`` (``los`` only; the answer is the same): ``"offsets"`` tests
     every pair offset by offset; ``"sweep"`` settles most pairs by horizon
-    bounds and tests the rest (no curvature); ``"auto"`` takes the sweep for
+    bounds and tests the rest; ``"auto"`` takes the sweep for
     ranges of :data:`SWEEP_MIN_RANGE` cells or more.  ``stats``, a dict,
     receives the sweep's pair counts (proven visible, tested exactly, of
     them visible, crossing tests).
@@ -125,10 +125,6 @@ def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="au
 
 def _use_sweep(s, method):
     if method == "offsets":
-        return False
-    if s.kc != 0.0:
-        if method == "sweep":
-            raise InvalidParameterError("the sweep does not model curvature; use method='offsets'")
         return False
     if method == "sweep":
         return True

@@ -30,8 +30,9 @@ def _unframe(a, f):
 
 
 def sweep_cell_counts(s, progress, memory_limit, stats=None):
-    """Flat int64 counts (observer's own cell included) of the ``los`` model set up in ``s`` (no curvature)."""
-    from ._kernels.total_sweep import bin_geometry, sweep_counts
+    """Flat int64 counts (observer's own cell included) of the ``los`` model set up in ``s``."""
+    from ._kernels.total_bounds import bin_geometry
+    from ._kernels.total_sweep import sweep_counts
 
     m = s.model
     oh, th = float(m.observer_height), float(m.target_height)
@@ -69,11 +70,12 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
             hp = np.full((Ht + 2 * P, Wt + 2 * P), -np.inf)
             hp[P:P + Ht, P:P + Wt] = np.where(np.isfinite(a), a, -np.inf)
             rs2maj, rs2min = (s.rs2[1], s.rs2[0]) if major == 1 else (s.rs2[0], s.rs2[1])
+            cmaj2, cmin2 = (s.cs2[1], s.cs2[0]) if major == 1 else (s.cs2[0], s.cs2[1])
             acc = np.zeros((TASKS, hp.size), np.int32)
             for r0 in range(0, Ht, step):
                 r1 = min(Ht, r0 + step)
                 sweep_counts(hp, P, r0, r1, oh, th, s.tol, margin, B, hs, xmax, geo, rs2maj, rs2min, s.range2,
-                             strict, symmetric, run, acc, st)
+                             s.kc, cmaj2, cmin2, major == 0, strict, symmetric, run, acc, st)
                 if bar is not None:
                     bar.update(r1 - r0)
             c = acc.sum(axis=0, dtype=np.int64).reshape(hp.shape)[P:P + Ht, P:P + Wt]

@@ -94,12 +94,26 @@ def test_sweep_bounds_settle_most_pairs(seed, th):
     assert np.array_equal(got, cell_counts(t, m, method="offsets"))
 
 
+@pytest.mark.parametrize("seed, th", [(21, 0.0), (22, 30.0)])
+def test_sweep_curvature(seed, th):
+    # kilometre cells: the Earth's drop decides many pairs, and the sweep's
+    # bounds, lowered by it, must still give the oracle's counts
+    rng = np.random.default_rng(seed)
+    z = rng.normal(size=(14, 17)).cumsum(axis=1) * 15.0 + 400.0
+    z[3, 4] = np.nan
+    t = Terrain.from_array(z, cell_size=(1000.0, 800.0), crs="EPSG:32617",
+                           transform=(800.0, 0.0, 500000.0, 0.0, -1000.0, 4000000.0))
+    flat = VisibilityModel("los", observer_height=30.0, target_height=th, max_range=9.0)
+    curved = VisibilityModel("los", observer_height=30.0, target_height=th, max_range=9.0, curvature=True)
+    want = _oracle(t, curved)
+    assert not np.array_equal(want, _oracle(t, flat))
+    assert np.array_equal(cell_counts(t, curved, method="sweep"), want)
+
+
 def test_sweep_refusals():
     t = Terrain.from_array(np.zeros((6, 6)))
     with pytest.raises(InvalidParameterError, match="method"):
         cell_counts(t, VisibilityModel("los"), method="fast")
-    with pytest.raises(InvalidParameterError, match="curvature"):
-        cell_counts(t, VisibilityModel("los", curvature=True), method="sweep")
 
 
 @pytest.mark.parametrize("model", [
@@ -133,8 +147,7 @@ def test_rows_of_many_observers(seed, shape, model):
                            transform=(30.0, 0.0, 500000.0, 0.0, -30.0, 4000000.0))
     want = _oracle(t, model)
     assert np.array_equal(cell_counts(t, model, method="offsets"), want)
-    if not model.curvature:
-        assert np.array_equal(cell_counts(t, model, method="sweep"), want)
+    assert np.array_equal(cell_counts(t, model, method="sweep"), want)
 
 
 def test_node_counts_and_thread_independence():

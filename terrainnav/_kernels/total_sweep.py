@@ -49,153 +49,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-#: Start of the slope bounds: below any crossing's slope, finite.
-_FLOOR = -1e300
-
-
-@njit(cache=True, inline="always")
-def _max(a, b):
-    """``max(a, b)`` as a select, which vectorises; a NaN ``b`` leaves ``a``."""
-    return b if b > a else a
-
-
-@njit(cache=True, inline="always")
-def _min(a, b):
-    return b if b < a else a
-
-
-@njit(cache=True)
-def bin_geometry(xmax, B):
-    """Where the lines of each direction bin cross each column, the same for every observer.
-
-    Bin ``b`` (``-B..B-1``, stored at ``b + B``) holds the directions
-    ``u in [b/B, (b+1)/B]``.  In column ``k`` its lines cross the column line
-    at rows ``y in [k b/B, k (b+1)/B]``: ``ia, fa`` and ``ib, fb`` are the
-    integer and fractional parts of the two ends.  Between columns ``k - 1``
-    and ``k`` they cross the row lines ``rows[s:e]`` (``s = start[k * 2B + b
-    + B]``, ``e`` the next entry) at ``x`` from ``k - 1 + xa`` to ``k - 1 +
-    xb``, ``1/x`` being ``ixa`` and ``ixb`` there.
-    """
-    nb = 2 * B
-    ia = np.zeros((xmax + 1, nb), np.int64)
-    ib = np.zeros((xmax + 1, nb), np.int64)
-    fa = np.zeros((xmax + 1, nb))
-    fb = np.zeros((xmax + 1, nb))
-    start = np.zeros((xmax + 1) * nb + 1, np.int64)
-    n = 0
-    for k in range(1, xmax + 1):
-        for b in range(-B, B):
-            q = (k * b) // B
-            ia[k, b + B] = q
-            fa[k, b + B] = (k * b - q * B) / B
-            q = (k * (b + 1)) // B
-            ib[k, b + B] = q
-            fb[k, b + B] = (k * (b + 1) - q * B) / B
-            # |u| runs from a0/B to a1/B: row lines q with a0 (k-1)/B < q < a1 k/B
-            a0 = b if b >= 0 else -(b + 1)
-            n += max(0, (-((-(a0 + 1) * k) // B) - 1) - ((a0 * (k - 1)) // B + 1) + 1)
-    rows = np.zeros(n, np.int64)
-    xa = np.zeros(n)
-    xb = np.zeros(n)
-    ixa = np.zeros(n)
-    ixb = np.zeros(n)
-    i = 0
-    for k in range(1, xmax + 1):
-        for b in range(-B, B):
-            start[k * nb + b + B] = i
-            a0 = b if b >= 0 else -(b + 1)
-            a1 = a0 + 1
-            sgn = 1 if b >= 0 else -1
-            for q in range((a0 * (k - 1)) // B + 1, -((-a1 * k) // B)):
-                x0 = max(float(k - 1), q * B / a1)
-                x1 = float(k) if a0 == 0 else min(float(k), q * B / a0)
-                rows[i] = sgn * q
-                xa[i] = x0 - (k - 1)
-                xb[i] = x1 - (k - 1)
-                ixa[i] = 1.0 / x0
-                ixb[i] = 1.0 / x1
-                i += 1
-    start[(xmax + 1) * nb] = i
-    return ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb
+from .total_bounds import _FLOOR, bin_column, bin_rows
 
 
 @njit(cache=True, nogil=True)
-def _bin_column(hp, rp, cp, n, k, i0, f0, i1, f1, ze, tol, ub, lb, hk, mx, mn):
-    """The bin's crossings of column line ``k`` (frame column ``cp``): their bounds added into ``ub, lb``.
-
-    The crossing height runs piecewise linearly from one end of the bin to
-    the other, so the two ends and the cells between bound it (a NaN end,
-    which touches nodata, is an ignored crossing: ``-inf``).  ``hk``, when
-    not empty, receives the new ``ub``.
-    """
-    last = i1 if f1 > 0.0 else i1 - 1
-    inner = last >= i0 + 1
-    if inner:
-        row = hp[rp + i0 + 1, cp:cp + n]
-        for j in range(n):
-            mx[j] = row[j]
-            mn[j] = row[j]
-        for m in range(i0 + 2, last + 1):
-            row = hp[rp + m, cp:cp + n]
-            for j in range(n):
-                c = row[j]
-                mx[j] = _max(mx[j], c)
-                mn[j] = _min(mn[j], c)
-    ra0 = hp[rp + i0, cp:cp + n]
-    rb0 = hp[rp + i0 + 1, cp:cp + n]
-    ra1 = hp[rp + i1, cp:cp + n]
-    rb1 = hp[rp + i1 + 1, cp:cp + n]
-    on0 = f0 == 0.0
-    on1 = f1 == 0.0
-    invk = 1.0 / k
-    store = hk.shape[0] > 0
-    for j in range(n):
-        a = ra0[j]
-        z0 = a if on0 else a + f0 * (rb0[j] - a)
-        a = ra1[j]
-        z1 = a if on1 else a + f1 * (rb1[j] - a)
-        z0 = z0 if z0 == z0 else -np.inf
-        z1 = z1 if z1 == z1 else -np.inf
-        hi = _max(z0, z1)
-        lo = _min(z0, z1)
-        if inner:
-            hi = _max(hi, mx[j])
-            lo = _min(lo, mn[j])
-        e = ze[j] + tol
-        u = _max(ub[j], (hi - e) * invk)
-        ub[j] = u
-        lb[j] = _max(lb[j], (lo - e) * invk)
-        if store:
-            hk[j] = u
-
-
-@njit(cache=True, nogil=True)
-def _bin_rows(hp, rp, cp, n, k, s, e_, rows, xa, xb, ixa, ixb, ze, tol, ub):
-    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``."""
-    for q in range(s, e_):
-        m = rows[q]
-        ra = hp[rp + m, cp - 1:cp - 1 + n]
-        rb = hp[rp + m, cp:cp + n]
-        x0 = xa[q]
-        x1 = xb[q]
-        i0 = ixa[q]
-        i1 = ixb[q]
-        for j in range(n):
-            a = ra[j]
-            d = rb[j] - a
-            e = ze[j] + tol
-            ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0), (a + x1 * d - e) * i1)
-
-
-@njit(cache=True, nogil=True)
-def _refine(hf, base, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats):
+def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats):
     """Exact tests of the run's observers ``amb[:na]`` against their targets ``(dr, X)`` away.
 
     Observer ``amb[m]`` has every crossing at ``x <= kst[m]`` proven clear.
     The other crossings are visited farthest from the observer first
     (column lines ``x = k`` and row lines ``|y| = k`` merged by distance),
     each computed as :func:`.los.los_target` computes it -- the same
-    integers, fraction and ``t``, whatever the frame -- and tested for all
+    integers, fraction, ``t`` and curvature drop (``kc``, the target's
+    squared distance ``d2m``), whatever the frame -- and tested for all
     the observers still in play at once, compacted after each.  Returns how
     many see their target; they are moved to ``amb[:returned]``.
     """
@@ -203,6 +69,7 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats):
     sr = 1 if dr > 0 else -1
     D = max(adr, 1)
     pt = base + dr * Wp + X
+    kd = kc * d2m
     kmax = 0
     for m in range(na):
         kmax = max(kmax, kst[m])
@@ -271,9 +138,10 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats):
                 j = amb[m]
                 e = ze[j]
                 z = hf[pa + j]
+                z -= kc * t * t * d2m
                 amb[m2] = j
                 kst[m2] = kst[m]
-                m2 += not (z > e + t * ((hf[pt + j] + th) - e) + tol)
+                m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
         else:
             pb = base + ob
             for m in range(na):
@@ -281,9 +149,10 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats):
                 e = ze[j]
                 a = hf[pa + j]
                 z = a + f * (hf[pb + j] - a)
+                z -= kc * t * t * d2m
                 amb[m2] = j
                 kst[m2] = kst[m]
-                m2 += not (z > e + t * ((hf[pt + j] + th) - e) + tol)
+                m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
         stats[3] += na
         na = m2
         if na == 0:
@@ -297,7 +166,8 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats):
 
 
 @njit(cache=True, nogil=True)
-def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, strict, symmetric, L,
+def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
+               major_first, strict, symmetric, L,
                ze, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, done, acc, stats):
     """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``."""
     Hp, Wp = hp.shape
@@ -353,22 +223,28 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
             for b in range(b_lo, b_hi + 1):
                 bi = b + B
                 # row lines first, so that the column's pass leaves the final bound in the history
-                _bin_rows(hp, rp, cp + k, n, k, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa,
-                          ixb, ze, tol, UB[bi])
-                _bin_column(hp, rp, cp + k, n, k, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], ze, tol, UB[bi],
-                            LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
+                bin_rows(hp, rp, cp + k, n, k, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa,
+                         ixb, ze, tol, kc, cmaj2, cmin2, UB[bi])
+                u0 = b / B
+                u1 = (b + 1) / B
+                drop_hi = kc * k * (cmaj2 + min(u0 * u0, u1 * u1) * cmin2)
+                drop_lo = kc * k * (cmaj2 + max(u0 * u0, u1 * u1) * cmin2)
+                bin_column(hp, rp, cp + k, n, k, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], ze, tol, drop_hi,
+                           drop_lo, UB[bi], LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
             invX = 1.0 / X
             lim = X - 1 if strict else X
             for dr in range(max(-lim, d_lo), min(lim, d_hi) + 1):
                 bi = min(B - 1, (dr * B) // X) + B
                 trow = hp[rp + dr, cp + X:cp + X + n]
+                d2m = X * X * cmaj2 + dr * dr * cmin2 if major_first else dr * dr * cmin2 + X * X * cmaj2
+                kd = kc * d2m
                 ub = UB[bi]
                 lb = LB[bi]
                 nvis = 0
                 nopen = 0
                 for j in range(n):
                     z = trow[j]
-                    g = (z + th - ze[j]) * invX
+                    g = (z + th - kd - ze[j]) * invX
                     ok = valid[j] & (z > -np.inf)
                     vis = ok & (g >= ub[j] + margin)
                     op = ok & (not vis) & (g + margin > lb[j])
@@ -392,12 +268,12 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
                 # the last column each open target still clears (UB only grows)
                 for m in range(na):
                     j = amb[m]
-                    g = (trow[j] + th - ze[j]) * invX - margin
+                    g = (trow[j] + th - kd - ze[j]) * invX - margin
                     i = k // hs
                     while i > 0 and hist[i, bi, j] > g:
                         i -= 1
                     kst[m] = i * hs
-                nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, amb, kst, na, done, stats)
+                nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats)
                 stats[2] += nv2
                 base1 = (rp + dr) * Wp + cp + X
                 for m in range(nv2):
@@ -410,8 +286,8 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
 
 
 @njit(cache=True, parallel=True)
-def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, strict,
-                 symmetric, L, acc, stats):
+def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2,
+                 cmin2, major_first, strict, symmetric, L, acc, stats):
     """Visible pairs of one cone for the observers of frame rows ``r_lo..r_hi-1``, added into ``acc[task]``.
 
     ``hp``: the frame's heights padded by ``P > xmax`` cells of ``-inf`` on
@@ -419,7 +295,10 @@ def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2ma
     bins per unit of ``u``; ``hs``: the bound history is kept every ``hs``
     columns; ``L``: observers per run.  ``rs2maj, rs2min, range2``: the
     squared range-unit sizes of the frame's major and minor axes and the
-    squared range.  ``strict``: the cone leaves out its diagonals (another
+    squared range.  ``kc``: the curvature coefficient, ``cmaj2, cmin2``:
+    the squared metre cell sizes of the major and minor axes, and
+    ``major_first``: the major axis is the original rows (so the squared
+    distance sums its term first, as :func:`.los.los_target` does).  ``strict``: the cone leaves out its diagonals (another
     cone holds them); ``symmetric``: a visible pair also counts for its
     target.  ``stats[task]`` adds: pairs proven visible, pairs tested
     exactly, of them visible, crossing tests.  Task ``t`` takes every
@@ -440,5 +319,6 @@ def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2ma
         kst = np.empty(L, np.int64)
         done = np.empty(L, np.int64)
         for r in range(r_lo + task, r_hi, n_task):
-            _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, strict, symmetric, L,
+            _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
+                       major_first, strict, symmetric, L,
                        ze, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, done, acc[task], stats[task])

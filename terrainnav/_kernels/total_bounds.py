@@ -1,0 +1,156 @@
+"""Slope bounds of the horizon-bound sweep (:mod:`.total_sweep`): direction bins, column by column.
+
+Bin ``b`` of a cone holds the sight-line directions ``u = dr/dc`` in
+``[b/B, (b+1)/B]``.  For a run of observers, the functions here add to the
+bin's bounds the crossings its lines make in one column slab: ``ub`` is
+never below the slope ``(z - eye - tol) / x`` of any of them, ``lb`` never
+above the least crossing slope of any one line on the column line (which
+every line of the bin crosses).  With curvature each bound is lowered by
+the least (``ub``) or the most (``lb``) drop any line of the bin gets there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Start of the slope bounds: below any crossing's slope, finite.
+_FLOOR = -1e300
+
+
+@njit(cache=True, inline="always")
+def _max(a, b):
+    """``max(a, b)`` as a select, which vectorises; a NaN ``b`` leaves ``a``."""
+    return b if b > a else a
+
+
+@njit(cache=True, inline="always")
+def _min(a, b):
+    return b if b < a else a
+
+
+@njit(cache=True)
+def bin_geometry(xmax, B):
+    """Where the lines of each direction bin cross each column, the same for every observer.
+
+    Bin ``b`` (``-B..B-1``, stored at ``b + B``) holds the directions
+    ``u in [b/B, (b+1)/B]``.  In column ``k`` its lines cross the column line
+    at rows ``y in [k b/B, k (b+1)/B]``: ``ia, fa`` and ``ib, fb`` are the
+    integer and fractional parts of the two ends.  Between columns ``k - 1``
+    and ``k`` they cross the row lines ``rows[s:e]`` (``s = start[k * 2B + b
+    + B]``, ``e`` the next entry) at ``x`` from ``k - 1 + xa`` to ``k - 1 +
+    xb``, ``1/x`` being ``ixa`` and ``ixb`` there.
+    """
+    nb = 2 * B
+    ia = np.zeros((xmax + 1, nb), np.int64)
+    ib = np.zeros((xmax + 1, nb), np.int64)
+    fa = np.zeros((xmax + 1, nb))
+    fb = np.zeros((xmax + 1, nb))
+    start = np.zeros((xmax + 1) * nb + 1, np.int64)
+    n = 0
+    for k in range(1, xmax + 1):
+        for b in range(-B, B):
+            q = (k * b) // B
+            ia[k, b + B] = q
+            fa[k, b + B] = (k * b - q * B) / B
+            q = (k * (b + 1)) // B
+            ib[k, b + B] = q
+            fb[k, b + B] = (k * (b + 1) - q * B) / B
+            # |u| runs from a0/B to a1/B: row lines q with a0 (k-1)/B < q < a1 k/B
+            a0 = b if b >= 0 else -(b + 1)
+            n += max(0, (-((-(a0 + 1) * k) // B) - 1) - ((a0 * (k - 1)) // B + 1) + 1)
+    rows = np.zeros(n, np.int64)
+    xa = np.zeros(n)
+    xb = np.zeros(n)
+    ixa = np.zeros(n)
+    ixb = np.zeros(n)
+    i = 0
+    for k in range(1, xmax + 1):
+        for b in range(-B, B):
+            start[k * nb + b + B] = i
+            a0 = b if b >= 0 else -(b + 1)
+            a1 = a0 + 1
+            sgn = 1 if b >= 0 else -1
+            for q in range((a0 * (k - 1)) // B + 1, -((-a1 * k) // B)):
+                x0 = max(float(k - 1), q * B / a1)
+                x1 = float(k) if a0 == 0 else min(float(k), q * B / a0)
+                rows[i] = sgn * q
+                xa[i] = x0 - (k - 1)
+                xb[i] = x1 - (k - 1)
+                ixa[i] = 1.0 / x0
+                ixb[i] = 1.0 / x1
+                i += 1
+    start[(xmax + 1) * nb] = i
+    return ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb
+
+
+@njit(cache=True, nogil=True)
+def bin_column(hp, rp, cp, n, k, i0, f0, i1, f1, ze, tol, drop_hi, drop_lo, ub, lb, hk, mx, mn):
+    """The bin's crossings of column line ``k`` (frame column ``cp``): their bounds added into ``ub, lb``.
+
+    The crossing height runs piecewise linearly from one end of the bin to
+    the other, so the two ends and the cells between bound it (a NaN end,
+    which touches nodata, is an ignored crossing: ``-inf``).  ``drop_hi``
+    and ``drop_lo`` are the least and the most curvature drop of the bin's
+    crossings, as slopes.  ``hk``, when not empty, receives the new ``ub``.
+    """
+    last = i1 if f1 > 0.0 else i1 - 1
+    inner = last >= i0 + 1
+    if inner:
+        row = hp[rp + i0 + 1, cp:cp + n]
+        for j in range(n):
+            mx[j] = row[j]
+            mn[j] = row[j]
+        for m in range(i0 + 2, last + 1):
+            row = hp[rp + m, cp:cp + n]
+            for j in range(n):
+                c = row[j]
+                mx[j] = _max(mx[j], c)
+                mn[j] = _min(mn[j], c)
+    ra0 = hp[rp + i0, cp:cp + n]
+    rb0 = hp[rp + i0 + 1, cp:cp + n]
+    ra1 = hp[rp + i1, cp:cp + n]
+    rb1 = hp[rp + i1 + 1, cp:cp + n]
+    on0 = f0 == 0.0
+    on1 = f1 == 0.0
+    invk = 1.0 / k
+    store = hk.shape[0] > 0
+    for j in range(n):
+        a = ra0[j]
+        z0 = a if on0 else a + f0 * (rb0[j] - a)
+        a = ra1[j]
+        z1 = a if on1 else a + f1 * (rb1[j] - a)
+        z0 = z0 if z0 == z0 else -np.inf
+        z1 = z1 if z1 == z1 else -np.inf
+        hi = _max(z0, z1)
+        lo = _min(z0, z1)
+        if inner:
+            hi = _max(hi, mx[j])
+            lo = _min(lo, mn[j])
+        e = ze[j] + tol
+        u = _max(ub[j], (hi - e) * invk - drop_hi)
+        ub[j] = u
+        lb[j] = _max(lb[j], (lo - e) * invk - drop_lo)
+        if store:
+            hk[j] = u
+
+
+@njit(cache=True, nogil=True)
+def bin_rows(hp, rp, cp, n, k, s, e_, rows, xa, xb, ixa, ixb, ze, tol, kc, cmaj2, cmin2, ub):
+    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``."""
+    for q in range(s, e_):
+        m = rows[q]
+        ra = hp[rp + m, cp - 1:cp - 1 + n]
+        rb = hp[rp + m, cp:cp + n]
+        x0 = xa[q]
+        x1 = xb[q]
+        i0 = ixa[q]
+        i1 = ixb[q]
+        # the least curvature drop on this stretch of row line m, as a slope:
+        # kc d^2 / x = kc (x cmaj2 + m^2 cmin2 / x), each term at its least
+        drop = kc * ((k - 1 + x0) * cmaj2 + m * m * cmin2 * i1)
+        for j in range(n):
+            a = ra[j]
+            d = rb[j] - a
+            e = ze[j] + tol
+            ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)

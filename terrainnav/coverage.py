@@ -23,7 +23,7 @@ from .visibility.options import curvature_coefficient, tolerance, window_half
 
 #: Fixed number of work tasks of one counting pass (each owns one count row).
 TASKS = 16
-#: The sweep (``method="sweep"``) is chosen for ``los`` ranges of at least this many cells (major axis).
+#: The horizon-bound sweep (``method="bounds"``) is chosen for ``los`` ranges of at least this many cells (major axis).
 SWEEP_MIN_RANGE = 48
 #: Sweep: observers per run, direction bins per range cell, columns between two kept bounds.
 _RUN = 256
@@ -31,7 +31,7 @@ _BINS_PER_CELL = 0.5
 _HIST_STEP = 4
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
-METHODS = ("auto", "sweep", "offsets")
+METHODS = ("auto", "bounds", "offsets")
 #: At most this many kernel calls (progress steps) per pass ...
 _CHUNKS = 64
 #: ... each testing at least this many observer/target pairs (a parallel call costs thread wake-ups).
@@ -98,8 +98,8 @@ def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="au
     ``memory_limit`` (bytes) defaults to :func:`terrainnav._validation.memory_limit`;
     the per-task count rows are estimated against it first (BudgetExceeded).
     ``method`` (``los`` only; the answer is the same): ``"offsets"`` tests
-    every pair offset by offset; ``"sweep"`` settles most pairs by horizon
-    bounds and tests the rest; ``"auto"`` takes the sweep for
+    every pair offset by offset; ``"bounds"`` settles most pairs by horizon
+    bounds and tests the rest; ``"auto"`` takes the bounds for
     ranges of :data:`SWEEP_MIN_RANGE` cells or more.  ``stats``, a dict,
     receives the sweep's pair counts (proven visible, tested exactly, of
     them visible, crossing tests).
@@ -126,7 +126,7 @@ def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="au
 def _use_sweep(s, method):
     if method == "offsets":
         return False
-    if method == "sweep":
+    if method == "bounds":
         return True
     return math.isfinite(s.range2) and min(max(s.half), max(s.H, s.W) - 1) >= SWEEP_MIN_RANGE
 

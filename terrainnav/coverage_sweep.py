@@ -62,7 +62,7 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     st = np.zeros((TASKS, 4), np.int64)
     total = np.zeros((H, W), np.int64)
     rows = sum(p[3] for p in plan)
-    bar = _bar(rows, "total viewshed (los sweep)", progress)
+    bar = _bar(rows, "total viewshed (los, bounds)", progress)
     step = max(TASKS, -(-rows // 64))
     try:
         for f, strict, major, Ht, Wt, xmax in plan:

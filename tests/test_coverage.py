@@ -74,7 +74,7 @@ def sweep_models(draw):
 def test_sweep_equals_summed_viewsheds(terrain, model):
     # the horizon-bound sweep proves pairs visible or hidden by bounds and tests
     # the rest: its counts must be the oracle's exactly, ties and nodata included
-    assert np.array_equal(cell_counts(terrain, model, method="sweep"), _oracle(terrain, model))
+    assert np.array_equal(cell_counts(terrain, model, method="bounds"), _oracle(terrain, model))
 
 
 @pytest.mark.parametrize("seed, th", [(11, 0.0), (12, 20.0)])
@@ -86,7 +86,7 @@ def test_sweep_bounds_settle_most_pairs(seed, th):
     t = Terrain.from_array(z * 2.0, cell_size=(30.0, 30.0))
     m = VisibilityModel("los", observer_height=20.0, target_height=th, max_range=16.0)
     stats = {}
-    got = cell_counts(t, m, method="sweep", stats=stats)
+    got = cell_counts(t, m, method="bounds", stats=stats)
     assert np.array_equal(got, _oracle(t, m))
     visible_pairs = (got.sum() - got.size) // (2 if th == 20.0 else 1)
     assert stats["proven_visible"] + stats["tested_visible"] <= visible_pairs
@@ -107,7 +107,7 @@ def test_sweep_curvature(seed, th):
     curved = VisibilityModel("los", observer_height=30.0, target_height=th, max_range=9.0, curvature=True)
     want = _oracle(t, curved)
     assert not np.array_equal(want, _oracle(t, flat))
-    assert np.array_equal(cell_counts(t, curved, method="sweep"), want)
+    assert np.array_equal(cell_counts(t, curved, method="bounds"), want)
 
 
 def test_sweep_refusals():
@@ -147,7 +147,7 @@ def test_rows_of_many_observers(seed, shape, model):
                            transform=(30.0, 0.0, 500000.0, 0.0, -30.0, 4000000.0))
     want = _oracle(t, model)
     assert np.array_equal(cell_counts(t, model, method="offsets"), want)
-    assert np.array_equal(cell_counts(t, model, method="sweep"), want)
+    assert np.array_equal(cell_counts(t, model, method="bounds"), want)
 
 
 def test_node_counts_and_thread_independence():
@@ -162,7 +162,7 @@ def test_node_counts_and_thread_independence():
         for n in sorted({1, old}):
             numba.set_num_threads(n)
             assert np.array_equal(visible_cell_counts(m), want)
-            assert np.array_equal(cell_counts(t, m.visibility_model, method="sweep").ravel()[
+            assert np.array_equal(cell_counts(t, m.visibility_model, method="bounds").ravel()[
                 m.graph.node_rc[:, 0] * t.shape[1] + m.graph.node_rc[:, 1]], want)
     finally:
         numba.set_num_threads(old)

@@ -28,7 +28,7 @@ def _summed_viewsheds(t, m):
     ((7, 30), VisibilityModel("los", observer_height=5.0, target_height=1.0)),
     ((7, 30), VisibilityModel("los", observer_height=5.0, target_height=5.0)),
 ])
-@pytest.mark.parametrize("method", ["offsets", "sweep"])
+@pytest.mark.parametrize("method", ["offsets", "bounds"])
 def test_counts_equal_summed_viewsheds(shape, model, method):
     rng = np.random.default_rng(sum(shape))
     z = rng.normal(size=shape).cumsum(axis=1) + rng.integers(0, 3, size=shape)

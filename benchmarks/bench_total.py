@@ -80,22 +80,53 @@ def versus_gdal(gdal, size, oh, th, max_range=None, sample=None, repeat=7):
           f"wall, {gc:.3f} s cpu{est}: GDAL/ours {gw / w:.2f} wall, {gc / c:.2f} cpu; best of {repeat}; {load()}")
 
 
-def ladder(sizes, max_range, oh=20.0, th=0.0):
-    print(f"-- ladder, range {max_range} cells, observer {oh:g} m, target {th:g} m")
+def ladder(sizes, max_range, oh=20.0, th=0.0, method="auto"):
+    print(f"-- ladder, range {max_range} cells, observer {oh:g} m, target {th:g} m, method {method}")
     prev = None
     for size in sizes:
         z, cs = jacksboro(size)
         t = Terrain.from_array(z, cell_size=cs)
         m = VisibilityModel("los", observer_height=oh, target_height=th, max_range=max_range)
-        if prev is None:
-            cell_counts(t, m)
-        (w, c), counts = timed(lambda: cell_counts(t, m), 1)
+        if prev is None:  # compile and load the kernels first, on a corner
+            cell_counts(Terrain.from_array(z[:64, :64].copy(), cell_size=cs), m, method=method)
+        st = {}
+        (w, c), counts = timed(lambda: cell_counts(t, m, method=method, stats=st), 1)
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
         grow = "" if prev is None else (f", growth exponent (in cells) {np.log(c / prev[1]) / np.log(size**2 / prev[0]):.2f}"
                                         f" cpu")
         print(f"{size}x{size}: {w:.2f} s wall, {c:.2f} s cpu, mean {counts.mean():.0f} cells seen, "
-              f"peak RSS {peak:.0f} MiB{grow}; {load()}")
+              f"peak RSS {peak:.0f} MiB{grow}{_settled(st, counts, oh == th)}; {load()}", flush=True)
         prev = (size**2, c)
+
+
+def _settled(st, counts, symmetric):
+    """How the bounds settled the pairs (empty for the offsets method)."""
+    if not st:
+        return ""
+    visible = (counts.sum() - np.count_nonzero(counts)) // (2 if symmetric else 1)
+    return (f", visible pairs proven by the bounds {st['proven_visible'] / max(1, visible):.1%}, pairs tested "
+            f"exactly {st['tested']:.3g} ({st['crossing_tests'] / max(1, st['tested']):.1f} crossings each)")
+
+
+def methods(size, crop, max_range, oh=20.0, th=0.0, repeat=2):
+    """The bounds against the offsets, alternating in this process, on a ``crop`` of the ``size`` grid."""
+    z, cs = jacksboro(size)
+    z = z[:crop, :crop].copy()
+    t = Terrain.from_array(z, cell_size=cs)
+    m = VisibilityModel("los", observer_height=oh, target_height=th, max_range=max_range)
+    best = {}
+    for _ in range(repeat):
+        for name in ("offsets", "bounds"):
+            (w, c), counts = timed(lambda: cell_counts(t, m, method=name), 1)
+            prev = best.get(name, (float("inf"),) * 2)
+            best[name] = (min(prev[0], w), min(prev[1], c))
+            if name == "offsets":
+                want = counts
+            assert np.array_equal(counts, want)
+    (ow, oc), (bw, bc) = best["offsets"], best["bounds"]
+    print(f"{crop}x{crop} crop of {size}x{size}, range {max_range}, observer {oh:g} m, target {th:g} m: offsets "
+          f"{ow:.2f} s wall, {oc:.2f} s cpu; bounds {bw:.2f} s wall, {bc:.2f} s cpu: offsets/bounds {ow / bw:.2f} "
+          f"wall, {oc / bc:.2f} cpu (counts equal); best of {repeat}; {load()}", flush=True)
 
 
 def range_ladder(size, ranges, oh=20.0, th=0.0):
@@ -112,7 +143,8 @@ def range_ladder(size, ranges, oh=20.0, th=0.0):
         prev = (rng, c)
 
 
-def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range=25, versus=True):
+def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range=25, versus=True, method="auto",
+                  compare=()):
     import numba
 
     print(f"\n== total viewshed (terrainnav.coverage.cell_counts), {numba.get_num_threads()} threads ==")
@@ -120,8 +152,10 @@ def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range
         for oh, th in ((20.0, 0.0), (20.0, 20.0)):
             versus_gdal(gdal, 64, oh, th)
         versus_gdal(gdal, 256, 20.0, 0.0, max_range=32, sample=2048, repeat=2)
+    for crop in compare:
+        methods(1024, crop, 100)
     if sizes:
-        ladder(sizes, ladder_range)
+        ladder(sizes, ladder_range, method=method)
     if ranges:
         range_ladder(256, ranges)
 
@@ -132,9 +166,13 @@ def main(argv=None):
     p.add_argument("--ladder-range", type=int, default=25, help="range (cells) of the size ladder")
     p.add_argument("--range-ladder", default="12,25,50", help="ranges on 256x256 ('' to skip)")
     p.add_argument("--no-gdal", action="store_true", help="skip the comparisons with GDAL's loop")
+    p.add_argument("--method", default="auto", choices=("auto", "bounds", "offsets"), help="method of the ladder")
+    p.add_argument("--compare", default="", help="crops of the 1024x1024 grid (range 100) on which the bounds and "
+                   "the offsets alternate, e.g. 192,256 ('' to skip)")
     a = p.parse_args(argv)
     section_total(import_gdal(), [int(s) for s in a.ladder.split(",") if s],
-                  [int(s) for s in a.range_ladder.split(",") if s], a.ladder_range, not a.no_gdal)
+                  [int(s) for s in a.range_ladder.split(",") if s], a.ladder_range, not a.no_gdal, a.method,
+                  [int(s) for s in a.compare.split(",") if s])
 
 
 if __name__ == "__main__":

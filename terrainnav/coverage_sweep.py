@@ -63,7 +63,8 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     total = np.zeros((H, W), np.int64)
     rows = sum(p[3] for p in plan)
     bar = _bar(rows, "total viewshed (los, bounds)", progress)
-    step = max(TASKS, -(-rows // 64))
+    # a call per progress step: every task takes a few rows of it
+    step = max(4 * TASKS, -(-rows // 32))
     try:
         for f, strict, major, Ht, Wt, xmax in plan:
             a = _frame(s.h, f)

@@ -312,7 +312,8 @@ def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2ma
         code = np.empty(L, np.uint8)
         UB = np.empty((2 * B, L))
         LB = np.empty((2 * B, L))
-        hist = np.full((xmax // hs + 1, 2 * B, L), _FLOOR)
+        hist = np.empty((xmax // hs + 1, 2 * B, L))
+        hist[0] = _FLOOR  # column 0: no crossing yet; the others are written before they are read
         za = np.empty(L)
         zb = np.empty(L)
         amb = np.empty(L, np.int64)

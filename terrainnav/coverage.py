@@ -43,7 +43,7 @@ def map_model(m):
     model = getattr(m, "visibility_model", None)
     if model is None:
         raise InvalidParameterError("the map has no visibility model; rebuild it with build-graph --visibility "
-                                    "(or --visibility-model)")
+                                    "gate|los")
     return model
 
 

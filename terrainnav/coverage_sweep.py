@@ -54,9 +54,11 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     hs = _HIST_STEP
     run = min(_RUN, max(H, W))
     per_task = 8 * run * (2 * B * (big // hs + 3) + 16)
+    # the bins' geometry: four numbers per column and bin, five per row-line stretch (at most 2k + 2B in column k)
+    geometry = 32 * (big + 1) * 2 * B + 40 * (big + 1) * (big + 2 * B)
     P = big + 1
     padded = (H + 2 * P) * (W + 2 * P)
-    check_memory(TASKS * padded * 4 + 8 * padded + 2 * per_task + 16 * H * W,
+    check_memory(TASKS * padded * 4 + 8 * padded + 2 * per_task + geometry + 16 * H * W,
                  f"a total viewshed of {H}x{W} cells (sweep, {TASKS} count rows)", limit=memory_limit)
     geo = bin_geometry(big, B)
     st = np.zeros((TASKS, 4), np.int64)

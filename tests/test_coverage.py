@@ -114,6 +114,8 @@ def test_sweep_refusals():
     t = Terrain.from_array(np.zeros((6, 6)))
     with pytest.raises(InvalidParameterError, match="method"):
         cell_counts(t, VisibilityModel("los"), method="fast")
+    with pytest.raises(BudgetExceeded, match="sweep"):
+        cell_counts(t, VisibilityModel("los", max_range=3.0), method="bounds", memory_limit=1000)
 
 
 @pytest.mark.parametrize("model", [

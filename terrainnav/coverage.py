@@ -32,6 +32,8 @@ _HIST_STEP = 4
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
 METHODS = ("auto", "bounds", "offsets")
+#: ``auto`` keeps to the offsets for heights beyond this (no terrain comes near it).
+_MAX_SCALE = 1e100
 #: At most this many kernel calls (progress steps) per pass ...
 _CHUNKS = 64
 #: ... each testing at least this many observer/target pairs (a parallel call costs thread wake-ups).
@@ -128,6 +130,10 @@ def _use_sweep(s, method):
         return False
     if method == "bounds":
         return True
+    if s.tol > _MAX_SCALE * 1e-9:
+        # heights near the float range: the bounds' sums could overflow; the offsets
+        # compute exactly what viewshed computes
+        return False
     return math.isfinite(s.range2) and min(max(s.half), max(s.H, s.W) - 1) >= SWEEP_MIN_RANGE
 
 

@@ -247,7 +247,7 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
                     g = (z + th - kd - ze[j]) * invX
                     ok = valid[j] & (z > -np.inf)
                     vis = ok & (g >= ub[j] + margin)
-                    op = ok & (not vis) & (g + margin > lb[j])
+                    op = ok & (not vis) & (not (g + margin <= lb[j]))  # NaN (overflow): open
                     cnt[j] += vis
                     code[j] = vis + 2 * op
                     nvis += vis
@@ -269,7 +269,7 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
                 for m in range(na):
                     j = amb[m]
                     g = (trow[j] + th - kd - ze[j]) * invX - margin
-                    i = k // hs
+                    i = k // hs if g == g else 0
                     while i > 0 and hist[i, bi, j] > g:
                         i -= 1
                     kst[m] = i * hs

@@ -77,6 +77,22 @@ def test_sweep_equals_summed_viewsheds(terrain, model):
     assert np.array_equal(cell_counts(terrain, model, method="bounds"), _oracle(terrain, model))
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 6), st.integers(2, 9),
+       st.lists(st.one_of(st.floats(-1e300, 1e300), st.sampled_from([0.0, 5e-324, -1e-300, np.nan])), min_size=54,
+                max_size=54),
+       st.sampled_from([0.0, 1.0, 1e200]), st.sampled_from([None, 2.0, 6.0]))
+def test_sweep_hostile_heights(H, W, values, oh, rng):
+    # heights across the float range (overflowing sums, subnormals, nodata):
+    # never a crash, and the same counts as the offsets, which compute what viewshed does
+    z = np.array(values[:H * W], dtype=np.float64).reshape(H, W)
+    if not np.isfinite(z).any():
+        z[0, 0] = 0.0
+    t = Terrain.from_array(z)
+    m = VisibilityModel("los", observer_height=oh, max_range=rng)
+    assert np.array_equal(cell_counts(t, m, method="bounds"), cell_counts(t, m, method="offsets"))
+
+
 @pytest.mark.parametrize("seed, th", [(11, 0.0), (12, 20.0)])
 def test_sweep_bounds_settle_most_pairs(seed, th):
     # smooth hills: most visible pairs must be proven by the bounds (the

@@ -19,7 +19,7 @@ import numpy as np
 
 from ._validation import check_memory
 from .errors import InvalidParameterError
-from .visibility.options import curvature_coefficient, tolerance, window_half
+from .visibility.options import TOLERANCE, curvature_coefficient, tolerance, window_half
 
 #: Fixed number of work tasks of one counting pass (each owns one count row).
 TASKS = 16
@@ -130,7 +130,7 @@ def _use_sweep(s, method):
         return False
     if method == "bounds":
         return True
-    if s.tol > _MAX_SCALE * 1e-9:
+    if s.tol > _MAX_SCALE * TOLERANCE:
         # heights near the float range: the bounds' sums could overflow; the offsets
         # compute exactly what viewshed computes
         return False

@@ -16,6 +16,7 @@ import numpy as np
 
 from ._validation import check_memory
 from .coverage import _BINS_PER_CELL, _HIST_STEP, _MARGIN, _RUN, TASKS, _bar
+from .visibility.options import TOLERANCE
 
 #: Cones: frame, whether it leaves out the diagonals, and the major axis (0 rows, 1 columns).
 _CONES = ((0, False, 1), (1, False, 1), (2, True, 0), (3, True, 0))
@@ -39,7 +40,8 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     symmetric = oh == th
     H, W = s.H, s.W
     cones = [c for c in _CONES if not (symmetric and c[0] in (1, 3))]
-    scale = max(1.0, float(np.nanmax(np.abs(s.h)))) + abs(oh) + abs(th) if np.isfinite(s.h).any() else 1.0
+    # the tolerance is TOLERANCE * max(1, largest |height|)
+    scale = s.tol / TOLERANCE + abs(oh) + abs(th)
     margin = _MARGIN * scale
     plan = []
     for f, strict, major in cones:

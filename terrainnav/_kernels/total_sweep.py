@@ -89,11 +89,10 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats
     while k1 >= 1 or k2 >= 1:
         if k2 < 1 or (k1 >= 1 and k1 * adr >= k2 * X):
             oa = sr * q1 * Wp + k1
-            ob = oa + sr * Wp
-            rem = rem1
+            ob = oa + sr * Wp if rem1 else oa
             f = rem1 * inv1
             t = k1 * inv1
-            xs = k1 * D
+            x = k1 * D
             k1 -= 1
             rem1 -= adr
             if rem1 < 0:
@@ -101,18 +100,16 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats
                 q1 -= 1
         else:
             oa = sr * k2 * Wp + q2
-            ob = oa + 1
-            rem = rem2
+            ob = oa + 1 if rem2 else oa
             f = rem2 * inv2
             t = k2 * inv2
-            xs = k2 * X
+            x = k2 * X
             k2 -= 1
             q2 -= sq
             rem2 -= srem
             if rem2 < 0:
                 rem2 += D
                 q2 -= 1
-        x = xs
         if x <= kmax * D:
             # the observers whose crossings left are all proven clear see their target
             m2 = 0
@@ -131,28 +128,20 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats
             na = m2
             if na == 0:
                 break
+        # a crossing on a cell (f = 0) reads that cell twice: a + 0 (a - a) is a, and a nodata
+        # cell (-inf) gives NaN, which never blocks either
         pa = base + oa
+        pb = base + ob
         m2 = 0
-        if rem == 0:
-            for m in range(na):
-                j = amb[m]
-                e = ze[j]
-                z = hf[pa + j]
-                z -= kc * t * t * d2m
-                amb[m2] = j
-                kst[m2] = kst[m]
-                m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
-        else:
-            pb = base + ob
-            for m in range(na):
-                j = amb[m]
-                e = ze[j]
-                a = hf[pa + j]
-                z = a + f * (hf[pb + j] - a)
-                z -= kc * t * t * d2m
-                amb[m2] = j
-                kst[m2] = kst[m]
-                m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
+        for m in range(na):
+            j = amb[m]
+            e = ze[j]
+            a = hf[pa + j]
+            z = a + f * (hf[pb + j] - a)
+            z -= kc * t * t * d2m
+            amb[m2] = j
+            kst[m2] = kst[m]
+            m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
         stats[3] += na
         na = m2
         if na == 0:

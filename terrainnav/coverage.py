@@ -31,6 +31,9 @@ _BINS_PER_CELL = 0.5
 _HIST_STEP = 4
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
+#: ... or this share, for float32 bounds (2**-24 is 6e-8), which are kept for heights below this.
+_MARGIN_F32 = 4e-6
+_F32_MAX_SCALE = 1e30
 METHODS = ("auto", "bounds", "offsets")
 #: ``auto`` keeps to the offsets for heights beyond this (no terrain comes near it).
 _MAX_SCALE = 1e100

@@ -14,8 +14,9 @@ import math
 
 import numpy as np
 
+from ._kernels.total_bounds import FLOOR32, FLOOR64
 from ._validation import check_memory
-from .coverage import _BINS_PER_CELL, _HIST_STEP, _MARGIN, _RUN, TASKS, _bar
+from .coverage import _BINS_PER_CELL, _F32_MAX_SCALE, _HIST_STEP, _MARGIN, _MARGIN_F32, _RUN, TASKS, _bar
 from .visibility.options import TOLERANCE
 
 #: Cones: frame, whether it leaves out the diagonals, and the major axis (0 rows, 1 columns).
@@ -32,7 +33,7 @@ def _unframe(a, f):
 
 def sweep_cell_counts(s, progress, memory_limit, stats=None):
     """Flat int64 counts (observer's own cell included) of the ``los`` model set up in ``s``."""
-    from ._kernels.total_bounds import bin_geometry
+    from ._kernels.total_bounds import bin_geometry, frame_geometry
     from ._kernels.total_sweep import sweep_counts
 
     m = s.model
@@ -42,7 +43,6 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     cones = [c for c in _CONES if not (symmetric and c[0] in (1, 3))]
     # the tolerance is TOLERANCE * max(1, largest |height|)
     scale = s.tol / TOLERANCE + abs(oh) + abs(th)
-    margin = _MARGIN * scale
     plan = []
     for f, strict, major in cones:
         Ht, Wt = (H, W) if major == 1 else (W, H)
@@ -53,14 +53,29 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
         return np.isfinite(s.h).ravel().astype(np.int64)
     big = max(p[5] for p in plan)
     B = max(1, int(round(big * _BINS_PER_CELL)))
+    # float32 bounds (half the memory traffic) unless the heights come near its range, on heights
+    # shifted to the middle of the relief.  Their rounding is a few units of 2**-24 of the largest
+    # number in them (shifted height, eye height, curvature drop as a slope), which the margin clears.
+    f32 = scale < _F32_MAX_SCALE
+    dtype = np.float32 if f32 else np.float64
+    shift, margin = 0.0, _MARGIN * scale
+    if f32:
+        z = s.h[np.isfinite(s.h)]
+        lo, hi = (float(z.min()), float(z.max())) if z.size else (0.0, 0.0)
+        shift = (lo + hi) / 2
+        drop = 2 * s.kc * big * (s.cs2[0] + s.cs2[1])
+        margin = _MARGIN_F32 * (max(1.0, (hi - lo) / 2) + abs(oh) + abs(th) + s.tol + drop)
+    # the bounds' start (below any slope, finite) and -inf, in their type
+    floor, ninf = dtype(FLOOR32 if f32 else FLOOR64), dtype(-np.inf)
     hs = _HIST_STEP
     run = min(_RUN, max(H, W))
-    per_task = 8 * run * (2 * B * (big // hs + 3) + 16)
+    size = np.dtype(dtype).itemsize
+    per_task = size * run * 2 * B * (big // hs + 3) + 8 * run * 16 + 80 * big
     # the bins' geometry: four numbers per column and bin, five per row-line stretch (at most 2k + 2B in column k)
     geometry = 32 * (big + 1) * 2 * B + 40 * (big + 1) * (big + 2 * B)
     P = big + 1
     padded = (H + 2 * P) * (W + 2 * P)
-    check_memory(TASKS * padded * 4 + 8 * padded + 2 * per_task + geometry + 16 * H * W,
+    check_memory(TASKS * padded * 4 + (8 + size * f32) * padded + 2 * per_task + geometry + 16 * H * W,
                  f"a total viewshed of {H}x{W} cells (sweep, {TASKS} count rows)", limit=memory_limit)
     geo = bin_geometry(big, B)
     st = np.zeros((TASKS, 4), np.int64)
@@ -76,21 +91,23 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
             hp[P:P + Ht, P:P + Wt] = np.where(np.isfinite(a), a, -np.inf)
             rs2maj, rs2min = (s.rs2[1], s.rs2[0]) if major == 1 else (s.rs2[0], s.rs2[1])
             cmaj2, cmin2 = (s.cs2[1], s.cs2[0]) if major == 1 else (s.cs2[0], s.cs2[1])
+            hb = (hp - shift).astype(dtype) if f32 else hp
+            fgeo = frame_geometry(geo, B, s.kc, cmaj2, cmin2, dtype)
             acc = np.zeros((TASKS, hp.size), np.int32)
             for r0 in range(0, Ht, step):
                 r1 = min(Ht, r0 + step)
-                sweep_counts(hp, P, r0, r1, oh, th, s.tol, margin, B, hs, xmax, geo, rs2maj, rs2min, s.range2,
+                sweep_counts(hp, hb, shift, floor, ninf, P, r0, r1, oh, th, s.tol, margin, B, hs, xmax, fgeo, rs2maj, rs2min, s.range2,
                              s.kc, cmaj2, cmin2, major == 0, strict, symmetric, run, acc, st)
                 if bar is not None:
                     bar.update(r1 - r0)
             c = acc.sum(axis=0, dtype=np.int64).reshape(hp.shape)[P:P + Ht, P:P + Wt]
             total += _unframe(c, f)
-            del acc, hp
+            del acc, hp, hb
     finally:
         if bar is not None:
             bar.close()
     if stats is not None:
         tot = st.sum(axis=0)
         stats.update(proven_visible=int(tot[0]), tested=int(tot[1]), tested_visible=int(tot[2]),
-                     crossing_tests=int(tot[3]))
+                     crossing_tests=int(tot[3]), bounds_type=np.dtype(dtype).name)
     return (total + np.isfinite(s.h)).ravel()

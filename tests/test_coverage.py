@@ -126,6 +126,46 @@ def test_sweep_curvature(seed, th):
     assert np.array_equal(cell_counts(t, curved, method="bounds"), want)
 
 
+@st.composite
+def tilted_planes(draw):
+    # a tilted plane at some altitude, a few cells bumped by far less than the
+    # relief: most sight lines graze within float32's rounding of their bounds
+    H, W = draw(st.integers(3, 10)), draw(st.integers(3, 12))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    base = draw(st.sampled_from([0.0, 20.0, 3000.0, 1e5, 1e7]))
+    r, c = np.mgrid[:H, :W]
+    z = base + draw(st.sampled_from([0.37, -0.2, 0.0])) * r + 0.11 * c
+    z += (rng.random((H, W)) < 0.3) * rng.normal(size=(H, W)) * draw(st.sampled_from([1e-4, 1e-2]))
+    return Terrain.from_array(z, cell_size=(30.0, 30.0))
+
+
+@settings(max_examples=80, deadline=None)
+@given(tilted_planes(), st.sampled_from([0.0, 2.0, 20.0]), st.sampled_from([0.0, 1.0]))
+def test_sweep_float32_bounds_on_near_ties(terrain, oh, th):
+    # the bounds are float32 on heights shifted to the relief's middle; their
+    # margin must clear float32's rounding whatever the altitude
+    m = VisibilityModel("los", observer_height=oh, target_height=th, max_range=8.0)
+    stats = {}
+    assert np.array_equal(cell_counts(terrain, m, method="bounds", stats=stats), _oracle(terrain, m))
+    assert stats["bounds_type"] == "float32"
+
+
+def test_sweep_float32_margin_is_needed(monkeypatch):
+    # the case above with a margin fit for float64 rounding only: the proofs go wrong,
+    # so the float32 margin is what keeps the counts exact
+    from terrainnav import coverage_sweep
+
+    rng = np.random.default_rng(0)
+    r, c = np.mgrid[:9, :11]
+    z = 0.37 * r + 0.11 * c + (rng.random((9, 11)) < 0.3) * rng.normal(size=(9, 11)) * 1e-4
+    t = Terrain.from_array(z, cell_size=(30.0, 30.0))
+    m = VisibilityModel("los", max_range=8.0)
+    want = _oracle(t, m)
+    assert np.array_equal(cell_counts(t, m, method="bounds"), want)
+    monkeypatch.setattr(coverage_sweep, "_MARGIN_F32", 1e-9)
+    assert not np.array_equal(cell_counts(t, m, method="bounds"), want)
+
+
 def test_sweep_refusals():
     t = Terrain.from_array(np.zeros((6, 6)))
     with pytest.raises(InvalidParameterError, match="method"):

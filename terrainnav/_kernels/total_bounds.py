@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: Start of the slope bounds: below any crossing's slope, finite.
-_FLOOR = -1e300
+#: Start of the slope bounds, float64 and float32: below any crossing's slope, finite.
+FLOOR64 = -1e300
+FLOOR32 = -3e38
 
 
 @njit(cache=True, inline="always")
@@ -85,49 +86,51 @@ def bin_geometry(xmax, B):
 
 
 @njit(cache=True, nogil=True)
-def bin_column(hp, rp, cp, n, k, i0, f0, i1, f1, ze, tol, drop_hi, drop_lo, ub, lb, hk, mx, mn):
+def bin_column(hb, rp, cp, n, i0, f0, i1, f1, eb, invk, drop_hi, drop_lo, ninf, ub, lb, hk, mx, mn):
     """The bin's crossings of column line ``k`` (frame column ``cp``): their bounds added into ``ub, lb``.
 
     The crossing height runs piecewise linearly from one end of the bin to
     the other, so the two ends and the cells between bound it (a NaN end,
-    which touches nodata, is an ignored crossing: ``-inf``).  ``drop_hi``
-    and ``drop_lo`` are the least and the most curvature drop of the bin's
-    crossings, as slopes.  ``hk``, when not empty, receives the new ``ub``.
+    which touches nodata, is an ignored crossing: ``-inf``).  ``eb``: the
+    observers' eye heights plus the tolerance; ``invk``: ``1/k``;
+    ``drop_hi`` and ``drop_lo``: the least and the most curvature drop of
+    the bin's crossings, as slopes.  ``hk``, when not empty, receives the
+    new ``ub``.  Every number is of the bounds' type (``hb``'s), so that a
+    float32 sweep stays float32 throughout; ``ninf`` is ``-inf`` in it.
     """
     last = i1 if f1 > 0.0 else i1 - 1
     inner = last >= i0 + 1
     if inner:
-        row = hp[rp + i0 + 1, cp:cp + n]
+        row = hb[rp + i0 + 1, cp:cp + n]
         for j in range(n):
             mx[j] = row[j]
             mn[j] = row[j]
         for m in range(i0 + 2, last + 1):
-            row = hp[rp + m, cp:cp + n]
+            row = hb[rp + m, cp:cp + n]
             for j in range(n):
                 c = row[j]
                 mx[j] = _max(mx[j], c)
                 mn[j] = _min(mn[j], c)
-    ra0 = hp[rp + i0, cp:cp + n]
-    rb0 = hp[rp + i0 + 1, cp:cp + n]
-    ra1 = hp[rp + i1, cp:cp + n]
-    rb1 = hp[rp + i1 + 1, cp:cp + n]
+    ra0 = hb[rp + i0, cp:cp + n]
+    rb0 = hb[rp + i0 + 1, cp:cp + n]
+    ra1 = hb[rp + i1, cp:cp + n]
+    rb1 = hb[rp + i1 + 1, cp:cp + n]
     on0 = f0 == 0.0
     on1 = f1 == 0.0
-    invk = 1.0 / k
     store = hk.shape[0] > 0
     for j in range(n):
         a = ra0[j]
         z0 = a if on0 else a + f0 * (rb0[j] - a)
         a = ra1[j]
         z1 = a if on1 else a + f1 * (rb1[j] - a)
-        z0 = z0 if z0 == z0 else -np.inf
-        z1 = z1 if z1 == z1 else -np.inf
+        z0 = z0 if z0 == z0 else ninf
+        z1 = z1 if z1 == z1 else ninf
         hi = _max(z0, z1)
         lo = _min(z0, z1)
         if inner:
             hi = _max(hi, mx[j])
             lo = _min(lo, mn[j])
-        e = ze[j] + tol
+        e = eb[j]
         u = _max(ub[j], (hi - e) * invk - drop_hi)
         ub[j] = u
         lb[j] = _max(lb[j], (lo - e) * invk - drop_lo)
@@ -136,21 +139,45 @@ def bin_column(hp, rp, cp, n, k, i0, f0, i1, f1, ze, tol, drop_hi, drop_lo, ub, 
 
 
 @njit(cache=True, nogil=True)
-def bin_rows(hp, rp, cp, n, k, s, e_, rows, xa, xb, ixa, ixb, ze, tol, kc, cmaj2, cmin2, ub):
-    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``."""
+def bin_rows(hb, rp, cp, n, s, e_, rows, xa, xb, ixa, ixb, rdrop, eb, ub):
+    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``.
+
+    ``rdrop[q]``: the least curvature drop on stretch ``q``, as a slope.
+    """
     for q in range(s, e_):
         m = rows[q]
-        ra = hp[rp + m, cp - 1:cp - 1 + n]
-        rb = hp[rp + m, cp:cp + n]
+        ra = hb[rp + m, cp - 1:cp - 1 + n]
+        rb = hb[rp + m, cp:cp + n]
         x0 = xa[q]
         x1 = xb[q]
         i0 = ixa[q]
         i1 = ixb[q]
-        # the least curvature drop on this stretch of row line m, as a slope:
-        # kc d^2 / x = kc (x cmaj2 + m^2 cmin2 / x), each term at its least
-        drop = kc * ((k - 1 + x0) * cmaj2 + m * m * cmin2 * i1)
+        drop = rdrop[q]
         for j in range(n):
             a = ra[j]
             d = rb[j] - a
-            e = ze[j] + tol
+            e = eb[j]
             ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)
+
+
+def frame_geometry(geo, B, kc, cmaj2, cmin2, dtype):
+    """The bins' geometry in the bounds' type, with the curvature drops of one frame (see :func:`bin_geometry`).
+
+    The drops, as slopes ``kc d^2 / x`` at their least (``dhi``, for the
+    upper bound) and their most (``dlo``): on column line ``k`` of bin
+    ``b``, ``kc k (cmaj2 + u^2 cmin2)`` over the bin's ``u``; on a row-line
+    stretch ``kc (x cmaj2 + m^2 cmin2 / x)``, each term at its least.
+    """
+    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb = geo
+    nk = ia.shape[0]
+    nb = 2 * B
+    k = np.arange(nk, dtype=np.float64)[:, None]
+    b = np.arange(-B, B, dtype=np.float64)[None, :]
+    u2a, u2b = (b / B) ** 2, ((b + 1) / B) ** 2
+    dhi = kc * k * (cmaj2 + np.minimum(u2a, u2b) * cmin2)
+    dlo = kc * k * (cmaj2 + np.maximum(u2a, u2b) * cmin2)
+    kq = np.repeat(np.arange(nk), np.diff(start[np.arange(nk + 1) * nb]))
+    rdrop = kc * ((kq - 1 + xa) * cmaj2 + rows.astype(np.float64) ** 2 * cmin2 * ixb)
+    invk = 1.0 / np.maximum(1.0, np.arange(nk, dtype=np.float64))
+    t = lambda a: np.ascontiguousarray(a, dtype=dtype)  # noqa: E731
+    return (ia, t(fa), ib, t(fb), start, rows, t(xa), t(xb), t(ixa), t(ixb), t(invk), t(dhi), t(dlo), t(rdrop))

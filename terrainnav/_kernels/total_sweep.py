@@ -49,31 +49,30 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .total_bounds import _FLOOR, bin_column, bin_rows
+from .total_bounds import bin_column, bin_rows
 
 
 @njit(cache=True, nogil=True)
-def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats):
+def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos, stats):
     """Exact tests of the run's observers ``amb[:na]`` against their targets ``(dr, X)`` away.
 
     Observer ``amb[m]`` has every crossing at ``x <= kst[m]`` proven clear.
-    The other crossings are visited farthest from the observer first
-    (column lines ``x = k`` and row lines ``|y| = k`` merged by distance),
-    each computed as :func:`.los.los_target` computes it -- the same
-    integers, fraction, ``t`` and curvature drop (``kc``, the target's
-    squared distance ``d2m``), whatever the frame -- and tested for all
-    the observers still in play at once, compacted after each.  Returns how
-    many see their target; they are moved to ``amb[:returned]``.
+    The crossings beyond the smallest ``kst`` are listed once for the whole
+    run (their geometry is the same for every observer of it), farthest
+    from the observer first -- column lines ``x = k`` and row lines
+    ``|y| = k`` merged by distance -- each as :func:`.los.los_target`
+    computes it: the same integers, fraction, ``t`` and curvature drop
+    (``kc``, the target's squared distance ``d2m``), whatever the frame.
+    ``pos[k]`` is how many of them lie beyond ``x = k``.  Each observer then
+    tests its own ``pos[kst[m]]`` crossings.  Returns how many see their
+    target; they are moved to ``amb[:returned]``.
     """
     adr = abs(dr)
     sr = 1 if dr > 0 else -1
     D = max(adr, 1)
-    pt = base + dr * Wp + X
-    kd = kc * d2m
-    kmax = 0
-    for m in range(na):
-        kmax = max(kmax, kst[m])
-    nvis = 0
+    kmin = kst[0]
+    for m in range(1, na):
+        kmin = min(kmin, kst[m])
     # column line k1 at y = sr (q1 + rem1/X), row line k2 at x = q2 + rem2/|dr|, stepped
     # down from the far end in integers; distances compared as x * D
     k1 = X - 1
@@ -86,87 +85,95 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats
     rem2 = k2 * X - q2 * D
     inv1 = 1.0 / X
     inv2 = 1.0 / D
+    nc = 0
+    kc_ = X - 1  # pos[k] for k > kc_ is set
     while k1 >= 1 or k2 >= 1:
         if k2 < 1 or (k1 >= 1 and k1 * adr >= k2 * X):
+            x = k1 * D
+            if x <= kmin * D:
+                break
             oa = sr * q1 * Wp + k1
             ob = oa + sr * Wp if rem1 else oa
             f = rem1 * inv1
             t = k1 * inv1
-            x = k1 * D
             k1 -= 1
             rem1 -= adr
             if rem1 < 0:
                 rem1 += X
                 q1 -= 1
         else:
+            x = k2 * X
+            if x <= kmin * D:
+                break
             oa = sr * k2 * Wp + q2
             ob = oa + 1 if rem2 else oa
             f = rem2 * inv2
             t = k2 * inv2
-            x = k2 * X
             k2 -= 1
             q2 -= sq
             rem2 -= srem
             if rem2 < 0:
                 rem2 += D
                 q2 -= 1
-        if x <= kmax * D:
-            # the observers whose crossings left are all proven clear see their target
-            m2 = 0
-            kmax = 0
-            for m in range(na):
-                j = amb[m]
-                km = kst[m]
-                if x <= km * D:
-                    done[nvis] = j
-                    nvis += 1
-                else:
-                    amb[m2] = j
-                    kst[m2] = km
-                    kmax = max(kmax, km)
-                    m2 += 1
-            na = m2
-            if na == 0:
-                break
+        while x <= kc_ * D:
+            pos[kc_] = nc
+            kc_ -= 1
+        co[0, nc] = base + oa
+        co[1, nc] = base + ob
+        cw[0, nc] = f
+        cw[1, nc] = t
+        nc += 1
+    while kc_ >= kmin:
+        pos[kc_] = nc
+        kc_ -= 1
+    pt = base + dr * Wp + X
+    kd = kc * d2m
+    ca = co[0]
+    cb = co[1]
+    cf = cw[0]
+    ct = cw[1]
+    nvis = 0
+    for m in range(na):
+        j = amb[m]
+        e = ze[j]
+        zt = hf[pt + j] + th - kd
+        n = pos[kst[m]]
+        stats[3] += n
+        blocked = False
         # a crossing on a cell (f = 0) reads that cell twice: a + 0 (a - a) is a, and a nodata
         # cell (-inf) gives NaN, which never blocks either
-        pa = base + oa
-        pb = base + ob
-        m2 = 0
-        for m in range(na):
-            j = amb[m]
-            e = ze[j]
-            a = hf[pa + j]
-            z = a + f * (hf[pb + j] - a)
+        for c in range(n):
+            a = hf[ca[c] + j]
+            t = ct[c]
+            z = a + cf[c] * (hf[cb[c] + j] - a)
             z -= kc * t * t * d2m
-            amb[m2] = j
-            kst[m2] = kst[m]
-            m2 += not (z > e + t * ((hf[pt + j] + th - kd) - e) + tol)
-        stats[3] += na
-        na = m2
-        if na == 0:
-            break
-    for m in range(na):
-        done[nvis] = amb[m]
-        nvis += 1
-    for m in range(nvis):
-        amb[m] = done[m]
+            blocked |= z > e + t * (zt - e) + tol
+        if not blocked:
+            amb[nvis] = j
+            nvis += 1
     return nvis
 
 
 @njit(cache=True, nogil=True)
-def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
+def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                major_first, strict, symmetric, L,
-               ze, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, done, acc, stats):
-    """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``."""
+               ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc, stats):
+    """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``.
+
+    ``hb`` is ``hp - shift`` in the bounds' type (float32 unless the
+    heights are near its range): slopes do not change with a shift of every
+    height, and the rounding is then that of the relief, not the altitude.
+    The bounds ``UB, LB, hist`` and ``eb`` are of that type too.
+    The targets' slopes and the exact tests are float64, from ``hp``.
+    """
     Hp, Wp = hp.shape
     Wt = Wp - 2 * P
     Ht = Hp - 2 * P
-    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb = geo
+    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb, invk, dhi, dlo, rdrop = geo
     nb = 2 * B
     hf = hp.ravel()
     rp = r + P
-    nohist = np.empty(0)
+    nohist = np.empty(0, UB.dtype)
     for c0 in range(0, Wt, L):
         n = min(L, Wt - c0)
         cp = c0 + P
@@ -175,6 +182,7 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
         for j in range(n):
             z = orow[j]
             ze[j] = z + oh
+            eb[j] = z + oh + tol - shift
             valid[j] = z > -np.inf
             nv += valid[j]
             cnt[j] = 0
@@ -182,8 +190,8 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
             continue
         for bi in range(nb):
             for j in range(n):
-                UB[bi, j] = _FLOOR
-                LB[bi, j] = -np.inf
+                UB[bi, j] = floor
+                LB[bi, j] = ninf
         # the first column's neighbours: always visible
         for dr in range(-1, 2):
             if strict and dr != 0:
@@ -212,14 +220,10 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
             for b in range(b_lo, b_hi + 1):
                 bi = b + B
                 # row lines first, so that the column's pass leaves the final bound in the history
-                bin_rows(hp, rp, cp + k, n, k, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa,
-                         ixb, ze, tol, kc, cmaj2, cmin2, UB[bi])
-                u0 = b / B
-                u1 = (b + 1) / B
-                drop_hi = kc * k * (cmaj2 + min(u0 * u0, u1 * u1) * cmin2)
-                drop_lo = kc * k * (cmaj2 + max(u0 * u0, u1 * u1) * cmin2)
-                bin_column(hp, rp, cp + k, n, k, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], ze, tol, drop_hi,
-                           drop_lo, UB[bi], LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
+                bin_rows(hb, rp, cp + k, n, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa, ixb,
+                         rdrop, eb, UB[bi])
+                bin_column(hb, rp, cp + k, n, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], eb, invk[k], dhi[k, bi],
+                           dlo[k, bi], ninf, UB[bi], LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
             invX = 1.0 / X
             lim = X - 1 if strict else X
             for dr in range(max(-lim, d_lo), min(lim, d_hi) + 1):
@@ -262,7 +266,7 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
                     while i > 0 and hist[i, bi, j] > g:
                         i -= 1
                     kst[m] = i * hs
-                nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, done, stats)
+                nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos, stats)
                 stats[2] += nv2
                 base1 = (rp + dr) * Wp + cp + X
                 for m in range(nv2):
@@ -275,7 +279,7 @@ def _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, 
 
 
 @njit(cache=True, parallel=True)
-def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2,
+def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2,
                  cmin2, major_first, strict, symmetric, L, acc, stats):
     """Visible pairs of one cone for the observers of frame rows ``r_lo..r_hi-1``, added into ``acc[task]``.
 
@@ -299,16 +303,20 @@ def sweep_counts(hp, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2ma
         valid = np.empty(L, np.bool_)
         cnt = np.empty(L, np.int32)
         code = np.empty(L, np.uint8)
-        UB = np.empty((2 * B, L))
-        LB = np.empty((2 * B, L))
-        hist = np.empty((xmax // hs + 1, 2 * B, L))
-        hist[0] = _FLOOR  # column 0: no crossing yet; the others are written before they are read
-        za = np.empty(L)
-        zb = np.empty(L)
+        dt = hb.dtype
+        eb = np.empty(L, dt)
+        UB = np.empty((2 * B, L), dt)
+        LB = np.empty((2 * B, L), dt)
+        hist = np.empty((xmax // hs + 1, 2 * B, L), dt)
+        hist[0] = floor  # column 0: no crossing yet; the others are written before they are read
+        za = np.empty(L, dt)
+        zb = np.empty(L, dt)
         amb = np.empty(L, np.int64)
         kst = np.empty(L, np.int64)
-        done = np.empty(L, np.int64)
+        co = np.empty((2, 2 * xmax + 2), np.int64)
+        cw = np.empty((2, 2 * xmax + 2))
+        pos = np.empty(xmax + 1, np.int64)
         for r in range(r_lo + task, r_hi, n_task):
-            _sweep_row(hp, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
+            _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                        major_first, strict, symmetric, L,
-                       ze, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, done, acc[task], stats[task])
+                       ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])

@@ -34,6 +34,9 @@ _MARGIN = 1e-12
 #: ... or this share, for float32 bounds (2**-24 is 6e-8), which are kept for heights below this.
 _MARGIN_F32 = 4e-6
 _F32_MAX_SCALE = 1e30
+#: Sweep: the targets' own bounds, direction bins per unit and the columns (from the target) they are kept at.
+_NEAR_BINS = 8
+_NEAR_COLUMNS = (4, 8)
 METHODS = ("auto", "bounds", "offsets")
 #: ``auto`` keeps to the offsets for heights beyond this (no terrain comes near it).
 _MAX_SCALE = 1e100

@@ -26,17 +26,14 @@ TASKS = 16
 #: The horizon-bound sweep (``method="bounds"``) is chosen for ``los`` ranges of at least this many cells (major axis).
 SWEEP_MIN_RANGE = 48
 #: Sweep: observers per run, direction bins per range cell, columns between two kept bounds.
-_RUN = 256
+_RUN = 1024
 _BINS_PER_CELL = 0.5
-_HIST_STEP = 4
+_HIST_STEP = 8
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
 #: ... or this share, for float32 bounds (2**-24 is 6e-8), which are kept for heights below this.
 _MARGIN_F32 = 4e-6
 _F32_MAX_SCALE = 1e30
-#: Sweep: the targets' own bounds, direction bins per unit and the columns (from the target) they are kept at.
-_NEAR_BINS = 8
-_NEAR_COLUMNS = (4, 8)
 METHODS = ("auto", "bounds", "offsets")
 #: ``auto`` keeps to the offsets for heights beyond this (no terrain comes near it).
 _MAX_SCALE = 1e100

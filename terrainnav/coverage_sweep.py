@@ -16,8 +16,7 @@ import numpy as np
 
 from ._kernels.total_bounds import FLOOR32, FLOOR64
 from ._validation import check_memory
-from .coverage import (_BINS_PER_CELL, _F32_MAX_SCALE, _HIST_STEP, _MARGIN, _MARGIN_F32, _NEAR_BINS, _NEAR_COLUMNS, _RUN,
-                       TASKS, _bar)
+from .coverage import _BINS_PER_CELL, _F32_MAX_SCALE, _HIST_STEP, _MARGIN, _MARGIN_F32, _RUN, TASKS, _bar
 from .visibility.options import TOLERANCE
 
 #: Cones: frame, whether it leaves out the diagonals, and the major axis (0 rows, 1 columns).
@@ -35,7 +34,7 @@ def _unframe(a, f):
 def sweep_cell_counts(s, progress, memory_limit, stats=None):
     """Flat int64 counts (observer's own cell included) of the ``los`` model set up in ``s``."""
     from ._kernels.total_bounds import bin_geometry, frame_geometry
-    from ._kernels.total_sweep import near_bounds, sweep_counts
+    from ._kernels.total_sweep import sweep_counts
 
     m = s.model
     oh, th = float(m.observer_height), float(m.target_height)
@@ -69,32 +68,21 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     # the bounds' start (below any slope, finite) and -inf, in their type
     floor, ninf = dtype(FLOOR32 if f32 else FLOOR64), dtype(-np.inf)
     hs = _HIST_STEP
-    run = min(_RUN, max(H, W))
     size = np.dtype(dtype).itemsize
+    # long runs share each bin's setup among more observers (the 1024² grid at range 100: 96 s wall
+    # with runs of 256, 85 s with 512 or 1024, 80 s with 1024 and the history every 8 columns);
+    # their bounds are kept under 64 MB a task
+    run = max(64, min(_RUN, max(H, W), (64 << 20) // (size * 2 * B * (big // hs + 3))))
     per_task = size * run * 2 * B * (big // hs + 3) + 8 * run * 16 + 80 * big
     # the bins' geometry: four numbers per column and bin, five per row-line stretch (at most 2k + 2B in column k)
     geometry = 32 * (big + 1) * 2 * B + 40 * (big + 1) * (big + 2 * B)
     P = big + 1
     padded = (H + 2 * P) * (W + 2 * P)
-    # the targets' own bounds, over their nearest columns (kept at each of _NEAR_COLUMNS)
-    WT = min(_NEAR_COLUMNS[-1], big)
-    BT = _NEAR_BINS
-    store = np.full(WT + 1, -1, np.int64)
-    lev = np.full(WT + 1, -1, np.int64)
-    for i, w in enumerate(c for c in _NEAR_COLUMNS if c <= WT):
-        store[w] = i
-        lev[(_NEAR_COLUMNS[i - 1] + 1 if i else 1):w + 1] = i
-    nlev = int(store.max()) + 1
-    # the hidden proofs need their crossing on the segment: a level of W columns for targets W + 1 away or more
-    hlev = np.full(big + 2, -1, np.int64)
-    for i, w in enumerate(c for c in _NEAR_COLUMNS if c <= WT):
-        hlev[w + 1:] = i
-    near = 2 * nlev * 2 * BT * H * W * size + size * padded
-    check_memory(TASKS * padded * 4 + (8 + size * f32) * padded + 2 * per_task + geometry + 16 * H * W + near,
+    check_memory(TASKS * padded * 4 + (8 + size * f32) * padded + 2 * per_task + geometry + 16 * H * W,
                  f"a total viewshed of {H}x{W} cells (sweep, {TASKS} count rows)", limit=memory_limit)
     geo = bin_geometry(big, B)
-    st = np.zeros((TASKS, 6), np.int64)
-    ngeo = frame_geometry(bin_geometry(WT, BT), BT, 0.0, 0.0, 0.0, dtype)
+    # a row of 128 bytes per task: tasks on different cores never write one cache line
+    st = np.zeros((TASKS, 16), np.int64)
     total = np.zeros((H, W), np.int64)
     rows = sum(p[3] for p in plan)
     bar = _bar(rows, "total viewshed (los, bounds)", progress)
@@ -109,25 +97,21 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
             cmaj2, cmin2 = (s.cs2[1], s.cs2[0]) if major == 1 else (s.cs2[0], s.cs2[1])
             hb = (hp - shift).astype(dtype) if f32 else hp
             fgeo = frame_geometry(geo, B, s.kc, cmaj2, cmin2, dtype)
-            TU = np.empty((nlev, 2 * BT, Ht * Wt), dtype)
-            TL = np.empty((nlev, 2 * BT, Ht * Wt), dtype)
-            near_bounds(np.ascontiguousarray(hb[:, ::-1]), P, dtype(th + s.tol), floor, ninf, BT, WT, store, ngeo,
-                        run, TU, TL)
             acc = np.zeros((TASKS, hp.size), np.int32)
             for r0 in range(0, Ht, step):
                 r1 = min(Ht, r0 + step)
                 sweep_counts(hp, hb, shift, floor, ninf, P, r0, r1, oh, th, s.tol, margin, B, hs, xmax, fgeo, rs2maj, rs2min, s.range2,
-                             s.kc, cmaj2, cmin2, major == 0, strict, symmetric, run, (TU, TL, BT, lev, hlev), acc, st)
+                             s.kc, cmaj2, cmin2, major == 0, strict, symmetric, run, acc, st)
                 if bar is not None:
                     bar.update(r1 - r0)
             c = acc.sum(axis=0, dtype=np.int64).reshape(hp.shape)[P:P + Ht, P:P + Wt]
             total += _unframe(c, f)
-            del acc, hp, hb, TU, TL
+            del acc, hp, hb
     finally:
         if bar is not None:
             bar.close()
     if stats is not None:
         tot = st.sum(axis=0)
         stats.update(proven_visible=int(tot[0]), tested=int(tot[1]), tested_visible=int(tot[2]),
-                     crossing_tests=int(tot[3]), proven_near_target=int(tot[4]), hidden_near_target=int(tot[5]), bounds_type=np.dtype(dtype).name)
+                     crossing_tests=int(tot[3]), bounds_type=np.dtype(dtype).name)
     return (total + np.isfinite(s.h)).ravel()

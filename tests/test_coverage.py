@@ -107,8 +107,6 @@ def test_sweep_bounds_settle_most_pairs(seed, th):
     visible_pairs = (got.sum() - got.size) // (2 if th == 20.0 else 1)
     assert stats["proven_visible"] + stats["tested_visible"] <= visible_pairs
     assert stats["proven_visible"] > 0.5 * visible_pairs
-    # the targets' own bounds settle some of the pairs the observers' leave open, both ways
-    assert stats["proven_near_target"] > 0 and stats["hidden_near_target"] > 0
     assert np.array_equal(got, cell_counts(t, m, method="offsets"))
 
 

@@ -85,53 +85,44 @@ def bin_geometry(xmax, B):
     return ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb
 
 
-@njit(cache=True, nogil=True, inline="always")
-def bin_column(hb, Wp, rp, cp, n, i0, f0, i1, f1, eb, invk, drop_hi, drop_lo, ninf, UB, LB, bi, hist, hrow, lhist, lrow,
-               mx, mn):
-    """Bin ``bi``'s crossings of column line ``k`` (frame column ``cp``): their bounds added into ``UB[bi], LB[bi]``.
+@njit(cache=True, nogil=True)
+def bin_column(hb, rp, cp, n, i0, f0, i1, f1, eb, invk, drop_hi, drop_lo, ninf, ub, lb, hk, mx, mn):
+    """The bin's crossings of column line ``k`` (frame column ``cp``): their bounds added into ``ub, lb``.
 
     The crossing height runs piecewise linearly from one end of the bin to
     the other, so the two ends and the cells between bound it (a NaN end,
-    which touches nodata, is an ignored crossing: ``-inf``).  ``hb``: the
-    flat heights, rows of ``Wp``; ``eb``: the observers' eye heights plus
-    the tolerance; ``invk``: ``1/k``; ``drop_hi`` and ``drop_lo``: the least
-    and the most curvature drop of the bin's crossings, as slopes.  With
-    ``hrow >= 0`` the new ``UB[bi]`` is kept in ``hist[hrow, bi]``, and with
-    ``lrow >= 0`` the new ``LB[bi]`` in ``lhist[lrow, bi]``.  Every
-    number is of the bounds' type (``hb``'s), so that a float32 sweep stays
-    float32 throughout; ``ninf`` is ``-inf`` in it.
-
-    The lanes are indexed by unsigned offsets: no negative-index wrap to
-    test, so the loops vectorise, and no array views (whose reference
-    counts are atomic operations) in the sweep's innermost calls.
+    which touches nodata, is an ignored crossing: ``-inf``).  ``eb``: the
+    observers' eye heights plus the tolerance; ``invk``: ``1/k``;
+    ``drop_hi`` and ``drop_lo``: the least and the most curvature drop of
+    the bin's crossings, as slopes.  ``hk``, when not empty, receives the
+    new ``ub``.  Every number is of the bounds' type (``hb``'s), so that a
+    float32 sweep stays float32 throughout; ``ninf`` is ``-inf`` in it.
     """
-    nu = np.uint64(n)
     last = i1 if f1 > 0.0 else i1 - 1
     inner = last >= i0 + 1
     if inner:
-        o = np.uint64((rp + i0 + 1) * Wp + cp)
-        for j in range(nu):
-            mx[j] = hb[o + j]
-            mn[j] = hb[o + j]
+        row = hb[rp + i0 + 1, cp:cp + n]
+        for j in range(n):
+            mx[j] = row[j]
+            mn[j] = row[j]
         for m in range(i0 + 2, last + 1):
-            o = np.uint64((rp + m) * Wp + cp)
-            for j in range(nu):
-                c = hb[o + j]
+            row = hb[rp + m, cp:cp + n]
+            for j in range(n):
+                c = row[j]
                 mx[j] = _max(mx[j], c)
                 mn[j] = _min(mn[j], c)
-    oa0 = np.uint64((rp + i0) * Wp + cp)
-    ob0 = np.uint64((rp + i0 + 1) * Wp + cp)
-    oa1 = np.uint64((rp + i1) * Wp + cp)
-    ob1 = np.uint64((rp + i1 + 1) * Wp + cp)
+    ra0 = hb[rp + i0, cp:cp + n]
+    rb0 = hb[rp + i0 + 1, cp:cp + n]
+    ra1 = hb[rp + i1, cp:cp + n]
+    rb1 = hb[rp + i1 + 1, cp:cp + n]
     on0 = f0 == 0.0
     on1 = f1 == 0.0
-    store = hrow >= 0
-    lstore = lrow >= 0
-    for j in range(nu):
-        a = hb[oa0 + j]
-        z0 = a if on0 else a + f0 * (hb[ob0 + j] - a)
-        a = hb[oa1 + j]
-        z1 = a if on1 else a + f1 * (hb[ob1 + j] - a)
+    store = hk.shape[0] > 0
+    for j in range(n):
+        a = ra0[j]
+        z0 = a if on0 else a + f0 * (rb0[j] - a)
+        a = ra1[j]
+        z1 = a if on1 else a + f1 * (rb1[j] - a)
         z0 = z0 if z0 == z0 else ninf
         z1 = z1 if z1 == z1 else ninf
         hi = _max(z0, z1)
@@ -140,37 +131,33 @@ def bin_column(hb, Wp, rp, cp, n, i0, f0, i1, f1, eb, invk, drop_hi, drop_lo, ni
             hi = _max(hi, mx[j])
             lo = _min(lo, mn[j])
         e = eb[j]
-        u = _max(UB[bi, j], (hi - e) * invk - drop_hi)
-        UB[bi, j] = u
-        v = _max(LB[bi, j], (lo - e) * invk - drop_lo)
-        LB[bi, j] = v
+        u = _max(ub[j], (hi - e) * invk - drop_hi)
+        ub[j] = u
+        lb[j] = _max(lb[j], (lo - e) * invk - drop_lo)
         if store:
-            hist[hrow, bi, j] = u
-        if lstore:
-            lhist[lrow, bi, j] = v
+            hk[j] = u
 
 
-@njit(cache=True, nogil=True, inline="always")
-def bin_rows(hb, Wp, rp, cp, n, s, e_, rows, xa, xb, ixa, ixb, rdrop, eb, UB, bi):
-    """Bin ``bi``'s crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``UB[bi]``.
+@njit(cache=True, nogil=True)
+def bin_rows(hb, rp, cp, n, s, e_, rows, xa, xb, ixa, ixb, rdrop, eb, ub):
+    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``.
 
     ``rdrop[q]``: the least curvature drop on stretch ``q``, as a slope.
     """
-    nu = np.uint64(n)
     for q in range(s, e_):
         m = rows[q]
-        oa = np.uint64((rp + m) * Wp + cp - 1)
-        ob = np.uint64((rp + m) * Wp + cp)
+        ra = hb[rp + m, cp - 1:cp - 1 + n]
+        rb = hb[rp + m, cp:cp + n]
         x0 = xa[q]
         x1 = xb[q]
         i0 = ixa[q]
         i1 = ixb[q]
         drop = rdrop[q]
-        for j in range(nu):
-            a = hb[oa + j]
-            d = hb[ob + j] - a
+        for j in range(n):
+            a = ra[j]
+            d = rb[j] - a
             e = eb[j]
-            UB[bi, j] = _max(_max(UB[bi, j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)
+            ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)
 
 
 def frame_geometry(geo, B, kc, cmaj2, cmin2, dtype):

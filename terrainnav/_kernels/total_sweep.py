@@ -118,33 +118,34 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
         while x <= kc_ * D:
             pos[kc_] = nc
             kc_ -= 1
-        co[0][nc] = base + oa
-        co[1][nc] = base + ob
-        cw[0][nc] = f
-        cw[1][nc] = t
+        co[0, nc] = base + oa
+        co[1, nc] = base + ob
+        cw[0, nc] = f
+        cw[1, nc] = t
         nc += 1
     while kc_ >= kmin:
         pos[kc_] = nc
         kc_ -= 1
-    pt = np.uint64(base + dr * Wp + X)
+    pt = base + dr * Wp + X
     kd = kc * d2m
-    ca, cb = co
-    cf, ct = cw
+    ca = co[0]
+    cb = co[1]
+    cf = cw[0]
+    ct = cw[1]
     nvis = 0
     for m in range(na):
         j = amb[m]
-        ju = np.uint64(j)
         e = ze[j]
-        zt = hf[pt + ju] + th - kd
+        zt = hf[pt + j] + th - kd
         n = pos[kst[m]]
         stats[3] += n
         blocked = False
         # a crossing on a cell (f = 0) reads that cell twice: a + 0 (a - a) is a, and a nodata
         # cell (-inf) gives NaN, which never blocks either
         for c in range(n):
-            a = hf[ca[c] + ju]
+            a = hf[ca[c] + j]
             t = ct[c]
-            z = a + cf[c] * (hf[cb[c] + ju] - a)
+            z = a + cf[c] * (hf[cb[c] + j] - a)
             z -= kc * t * t * d2m
             blocked |= z > e + t * (zt - e) + tol
         if not blocked:
@@ -156,7 +157,7 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
 @njit(cache=True, nogil=True)
 def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                major_first, strict, symmetric, L,
-               near, ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc, stats):
+               ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc, stats):
     """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``.
 
     ``hb`` is ``hp - shift`` in the bounds' type (float32 unless the
@@ -164,14 +165,6 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
     height, and the rounding is then that of the relief, not the altitude.
     The bounds ``UB, LB, hist`` and ``eb`` are of that type too.
     The targets' slopes and the exact tests are float64, from ``hp``.
-
-    ``near = (TU, BT, lev)`` holds the targets' own bounds (:func:`near_bounds`,
-    on the frame with its columns flipped): ``TU[l, b, i]`` bounds the
-    slopes, seen from the target of flipped flat (unpadded) index ``i`` at its eye,
-    of the crossings within ``W_l`` columns of it on any line of bin ``b``
-    (``BT`` bins per unit).  An open target whose crossings from its last
-    proven column ``kst`` on lie within ``W_l = lev[X - kst]`` of it, and
-    clear that bound, is visible without an exact test.
     """
     Hp, Wp = hp.shape
     Wt = Wp - 2 * P
@@ -180,12 +173,9 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
     nb = 2 * B
     hf = hp.ravel()
     rp = r + P
-    hbf = hb.ravel()
-    TU, TL, BT, lev, hlev = near
-    nlev = lev.shape[0]
+    nohist = np.empty(0, UB.dtype)
     for c0 in range(0, Wt, L):
         n = min(L, Wt - c0)
-        nu = np.uint64(n)
         cp = c0 + P
         orow = hp[rp, cp:cp + n]
         nv = 0
@@ -230,33 +220,35 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
             for b in range(b_lo, b_hi + 1):
                 bi = b + B
                 # row lines first, so that the column's pass leaves the final bound in the history
-                bin_rows(hbf, Wp, rp, cp + k, n, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa,
-                         ixb, rdrop, eb, UB, bi)
-                bin_column(hbf, Wp, rp, cp + k, n, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], eb, invk[k],
-                           dhi[k, bi], dlo[k, bi], ninf, UB, LB, bi, hist, k // hs if store else -1, hist, -1, za,
-                           zb)
+                bin_rows(hb, rp, cp + k, n, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa, ixb,
+                         rdrop, eb, UB[bi])
+                bin_column(hb, rp, cp + k, n, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], eb, invk[k], dhi[k, bi],
+                           dlo[k, bi], ninf, UB[bi], LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
             invX = 1.0 / X
             lim = X - 1 if strict else X
             for dr in range(max(-lim, d_lo), min(lim, d_hi) + 1):
                 bi = min(B - 1, (dr * B) // X) + B
-                ot = np.uint64((rp + dr) * Wp + cp + X)
+                trow = hp[rp + dr, cp + X:cp + X + n]
                 d2m = X * X * cmaj2 + dr * dr * cmin2 if major_first else dr * dr * cmin2 + X * X * cmaj2
                 kd = kc * d2m
+                ub = UB[bi]
+                lb = LB[bi]
                 nvis = 0
                 nopen = 0
-                for j in range(nu):
-                    z = hf[ot + j]
+                for j in range(n):
+                    z = trow[j]
                     g = (z + th - kd - ze[j]) * invX
                     ok = valid[j] & (z > -np.inf)
-                    vis = ok & (g >= UB[bi, j] + margin)
-                    op = ok & (not vis) & (not (g + margin <= LB[bi, j]))  # NaN (overflow): open
+                    vis = ok & (g >= ub[j] + margin)
+                    op = ok & (not vis) & (not (g + margin <= lb[j]))  # NaN (overflow): open
                     cnt[j] += vis
                     code[j] = vis + 2 * op
                     nvis += vis
                     nopen += op
                 if symmetric and nvis > 0:
-                    for j in range(nu):
-                        acc[ot + j] += code[j] & 1
+                    base1 = (rp + dr) * Wp + cp + X
+                    for j in range(n):
+                        acc[base1 + j] += code[j] & 1
                 na = 0
                 if nopen > 0:
                     for j in range(n):
@@ -266,46 +258,14 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
                 stats[1] += na
                 if na == 0:
                     continue
-                bt = min(BT - 1, (-dr * BT) // X) + BT
-                tb = (r + dr) * Wt + Wt - 1 - (cp - P + X)
-                hl = hlev[min(X, hlev.shape[0] - 1)]
-                m2 = 0
+                # the last column each open target still clears (UB only grows)
                 for m in range(na):
                     j = amb[m]
-                    zT = hf[ot + np.uint64(j)]
-                    # hidden if, seen from the target, every line of its bin has a crossing
-                    # (within X - 1 columns of it) above the line of sight's slope
-                    if hl >= 0 and TL[hl, bt, tb - j] >= (ze[j] - zT - th + kd) * invX + margin:
-                        stats[5] += 1
-                        continue
-                    amb[m2] = j
-                    m2 += 1
-                na = m2
-                # the last column each open target still clears (UB only grows); if the
-                # crossings beyond it are near the target, the target's own bound may clear them
-                m2 = 0
-                for m in range(na):
-                    j = amb[m]
-                    zT = hf[ot + np.uint64(j)]
-                    g = (zT + th - kd - ze[j]) * invX - margin
+                    g = (trow[j] + th - kd - ze[j]) * invX - margin
                     i = k // hs if g == g else 0
                     while i > 0 and hist[i, bi, j] > g:
                         i -= 1
-                    need = X - i * hs
-                    if need < nlev and lev[need] >= 0:
-                        # seen from the target: the line leaves it at this slope towards the eye
-                        if TU[lev[need], bt, tb - j] + margin <= (ze[j] - zT - th - kd) * invX:
-                            cnt[j] += 1
-                            if symmetric:
-                                acc[ot + np.uint64(j)] += 1
-                            stats[4] += 1
-                            continue
-                    amb[m2] = j
-                    kst[m2] = i * hs
-                    m2 += 1
-                na = m2
-                if na == 0:
-                    continue
+                    kst[m] = i * hs
                 nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos, stats)
                 stats[2] += nv2
                 base1 = (rp + dr) * Wp + cp + X
@@ -320,7 +280,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
 
 @njit(cache=True, parallel=True)
 def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2,
-                 cmin2, major_first, strict, symmetric, L, near, acc, stats):
+                 cmin2, major_first, strict, symmetric, L, acc, stats):
     """Visible pairs of one cone for the observers of frame rows ``r_lo..r_hi-1``, added into ``acc[task]``.
 
     ``hp``: the frame's heights padded by ``P > xmax`` cells of ``-inf`` on
@@ -353,62 +313,10 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         zb = np.empty(L, dt)
         amb = np.empty(L, np.int64)
         kst = np.empty(L, np.int64)
-        co = (np.empty(2 * xmax + 2, np.uint64), np.empty(2 * xmax + 2, np.uint64))
-        cw = (np.empty(2 * xmax + 2), np.empty(2 * xmax + 2))
+        co = np.empty((2, 2 * xmax + 2), np.int64)
+        cw = np.empty((2, 2 * xmax + 2))
         pos = np.empty(xmax + 1, np.int64)
         for r in range(r_lo + task, r_hi, n_task):
             _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                        major_first, strict, symmetric, L,
-                       near, ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])
-
-
-@njit(cache=True, parallel=True)
-def near_bounds(hb, P, eye, floor, ninf, B, wmax, store, geo, L, out, lout):
-    """Every cell's own upper bounds over its first ``wmax`` columns (the right cone), kept where ``store`` says.
-
-    ``hb``: padded heights of the bounds' type; ``eye``: the height added
-    to a cell's own (the target height plus the tolerance).  For each cell
-    and each of the ``2B`` direction bins, ``out[store[k], b, i]`` (``i``
-    the cell's flat index in the grid, unpadded) receives at column ``k`` the bound of
-    :func:`.total_bounds.bin_column` and :func:`.total_bounds.bin_rows`:
-    the slopes ``(z - z_cell - eye) / x`` of every crossing at ``x <= k`` on
-    any line of the bin.  ``lout`` receives the lower bound the same way:
-    some crossing at ``x <= k`` of every line of the bin has at least that
-    slope.  No curvature: the caller accounts for it.
-    """
-    Hp, Wp = hb.shape
-    Ht = Hp - 2 * P
-    Wt = Wp - 2 * P
-    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb, invk, dhi, dlo, rdrop = geo
-    nb = 2 * B
-    hbf = hb.ravel()
-    dt = hb.dtype
-    n_task = min(Ht, 64)
-    for task in prange(n_task):
-        eb = np.empty(L, dt)
-        UB = np.empty((nb, L), dt)
-        LB = np.empty((nb, L), dt)
-        mx = np.empty(L, dt)
-        mn = np.empty(L, dt)
-        for r in range(task, Ht, n_task):
-            rp = r + P
-            for c0 in range(0, Wt, L):
-                n = min(L, Wt - c0)
-                cp = c0 + P
-                base = rp * Wp + cp
-                for j in range(n):
-                    eb[j] = hbf[base + j] + eye
-                base = r * Wt + c0
-                for bi in range(nb):
-                    for j in range(n):
-                        UB[bi, j] = floor
-                        LB[bi, j] = ninf
-                view = out[:, :, base:base + n]
-                lview = lout[:, :, base:base + n]
-                for k in range(1, wmax + 1):
-                    for bi in range(nb):
-                        bin_rows(hbf, Wp, rp, cp + k, n, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb,
-                                 ixa, ixb, rdrop, eb, UB, bi)
-                        bin_column(hbf, Wp, rp, cp + k, n, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], eb, invk[k],
-                                   dhi[k, bi], dlo[k, bi], ninf, UB, LB, bi, view, store[k], lview, store[k], mx,
-                                   mn)
+                       ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])

@@ -144,7 +144,7 @@ def range_ladder(size, ranges, oh=20.0, th=0.0):
 
 
 def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range=25, versus=True, method="auto",
-                  compare=()):
+                  compare=(), ladder_th=0.0):
     import numba
 
     print(f"\n== total viewshed (terrainnav.coverage.cell_counts), {numba.get_num_threads()} threads ==")
@@ -155,7 +155,7 @@ def section_total(gdal, sizes=(128, 256, 512), ranges=(12, 25, 50), ladder_range
     for crop in compare:
         methods(1024, crop, 100)
     if sizes:
-        ladder(sizes, ladder_range, method=method)
+        ladder(sizes, ladder_range, th=ladder_th, method=method)
     if ranges:
         range_ladder(256, ranges)
 
@@ -164,6 +164,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ladder", default="128,256,512", help="sizes of the ladder ('' to skip)")
     p.add_argument("--ladder-range", type=int, default=25, help="range (cells) of the size ladder")
+    p.add_argument("--ladder-target-height", type=float, default=0.0,
+                   help="target height of the size ladder (20 = the observer's: the symmetric case)")
     p.add_argument("--range-ladder", default="12,25,50", help="ranges on 256x256 ('' to skip)")
     p.add_argument("--no-gdal", action="store_true", help="skip the comparisons with GDAL's loop")
     p.add_argument("--method", default="auto", choices=("auto", "bounds", "offsets"), help="method of the ladder")
@@ -172,7 +174,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     section_total(import_gdal(), [int(s) for s in a.ladder.split(",") if s],
                   [int(s) for s in a.range_ladder.split(",") if s], a.ladder_range, not a.no_gdal, a.method,
-                  [int(s) for s in a.compare.split(",") if s])
+                  [int(s) for s in a.compare.split(",") if s], a.ladder_target_height)
 
 
 if __name__ == "__main__":

@@ -55,7 +55,8 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     B = max(1, int(round(big * _BINS_PER_CELL)))
     # float32 bounds (half the memory traffic) unless the heights come near its range, on heights
     # shifted to the middle of the relief.  Their rounding is a few units of 2**-24 of the largest
-    # number in them (shifted height, eye height, curvature drop as a slope), which the margin clears.
+    # number in them (shifted height, eye height, curvature drop as a slope), which the margin clears;
+    # the float64 margin, which scales with the altitude, is kept on top for the targets' slopes.
     f32 = scale < _F32_MAX_SCALE
     dtype = np.float32 if f32 else np.float64
     shift, margin = 0.0, _MARGIN * scale
@@ -64,7 +65,7 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
         lo, hi = (float(z.min()), float(z.max())) if z.size else (0.0, 0.0)
         shift = (lo + hi) / 2
         drop = 2 * s.kc * big * (s.cs2[0] + s.cs2[1])
-        margin = _MARGIN_F32 * (max(1.0, (hi - lo) / 2) + abs(oh) + abs(th) + s.tol + drop)
+        margin += _MARGIN_F32 * (max(1.0, (hi - lo) / 2) + abs(oh) + abs(th) + s.tol + drop)
     # the bounds' start (below any slope, finite) and -inf, in their type
     floor, ninf = dtype(FLOOR32 if f32 else FLOOR64), dtype(-np.inf)
     hs = _HIST_STEP

@@ -150,6 +150,22 @@ def test_sweep_float32_bounds_on_near_ties(terrain, oh, th):
     assert stats["bounds_type"] == "float32"
 
 
+@pytest.mark.parametrize("base", [1e16, 1e20])
+@pytest.mark.parametrize("seed", range(3))
+def test_sweep_float32_bounds_at_huge_altitudes(base, seed):
+    # heights a few float64 units apart at an altitude float32 can still hold: the
+    # relief is in the rounding of the altitude, and the counts must stay the oracle's
+    rng = np.random.default_rng(seed)
+    ulp = np.spacing(base)
+    z = base + ulp * (rng.integers(0, 12, size=(9, 11)) + 3 * np.mgrid[:9, :11][1])
+    t = Terrain.from_array(z, cell_size=(30.0, 30.0))
+    for oh, th in ((0.0, 0.0), (2.5 * ulp, 0.0), (20.0, 1.0)):
+        m = VisibilityModel("los", observer_height=oh, target_height=th, max_range=8.0)
+        stats = {}
+        assert np.array_equal(cell_counts(t, m, method="bounds", stats=stats), _oracle(t, m))
+        assert stats["bounds_type"] == "float32"
+
+
 def test_sweep_float32_margin_is_needed(monkeypatch):
     # the case above with a margin fit for float64 rounding only: the proofs go wrong,
     # so the float32 margin is what keeps the counts exact

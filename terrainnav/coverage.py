@@ -31,7 +31,8 @@ _BINS_PER_CELL = 0.5
 _HIST_STEP = 8
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
-#: ... or this share, for float32 bounds (2**-24 is 6e-8), which are kept for heights below this.
+#: ... and, for float32 bounds, this share of the relief's scale on top (2**-24 is 6e-8); the bounds
+#: are float32 while the heights' scale is below _F32_MAX_SCALE.
 _MARGIN_F32 = 4e-6
 _F32_MAX_SCALE = 1e30
 METHODS = ("auto", "bounds", "offsets")

@@ -8,7 +8,10 @@ shape.  Shapes come from
   cell centres.  Positions are lon/lat (RFC 7946) unless the collection carries
   a top-level ``"coords"`` member: ``"xy"`` (the map's CRS) or ``"rowcol"``
   (positions ``[row, col]`` in cells, for maps without georeferencing).  A
-  feature's ``properties.p`` overrides the default probability.
+  top-level ``"crs"`` member naming a CRS (``{"type": "name", "properties":
+  {"name": "urn:ogc:def:crs:EPSG::32617"}}``, as QGIS and ogr2ogr write
+  outside WGS 84) puts the positions in that CRS (:func:`document_centres`).
+  A feature's ``properties.p`` overrides the default probability.
 - ovals in cells (:func:`oval_edges`), placed either along the unblocked
   shortest path (:func:`path_ovals`: K ovals at ``i / (K + 1)`` of the path,
   long axis across its local direction) or at the terrain's critical places
@@ -279,6 +282,58 @@ def _ring(ring, src, i):
     return a[:, :2]
 
 
+def _short(text, n=60):
+    text = " ".join(str(text).split())
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _named_crs(geojson, src, error):
+    """The CRS a GeoJSON ``"crs"`` member names (``{"type": "name", "properties": {"name": ...}}``), or None."""
+    crs = geojson.get("crs")
+    if crs is None:
+        return None
+    props = crs.get("properties") if isinstance(crs, dict) and crs.get("type") == "name" else None
+    name = props.get("name") if isinstance(props, dict) else None
+    if not isinstance(name, str) or not name.strip() or len(name) > 10000:
+        raise error(f"{src}: 'crs' must be {{\"type\": \"name\", \"properties\": "
+                    f"{{\"name\": \"EPSG:N\"}}}} (or leave it out for lon/lat)")
+    return name.strip()
+
+
+def document_centres(terrain, rc, geojson, src, error=InvalidScenarioError):
+    """The cell centres of nodes ``rc`` in the coordinates of a GeoJSON document, and what those are.
+
+    Positions are lon/lat (GeoJSON's default), map x/y or row/col with a
+    top-level ``"coords": "xy"`` / ``"rowcol"``, or in the CRS a top-level
+    ``"crs"`` member names: the centres are then reprojected to it (a centre
+    outside that CRS's area becomes NaN, inside no polygon).  Returns
+    ``(centres, mode, where)``: ``mode`` is how :func:`geometry_nodes` reads
+    the positions, ``where`` names them for messages.  Raises ``error``.
+    """
+    named = _named_crs(geojson, src, error)
+    if named is not None and "coords" in geojson:
+        raise error(f"{src}: give 'coords' or 'crs', not both")
+    mode = geojson.get("coords", "lonlat" if named is None else "xy")
+    if mode not in ("lonlat", "xy", "rowcol"):
+        raise error(f"{src}: 'coords' must be lonlat, xy or rowcol, got {short_repr(mode, 40)}")
+    if mode == "rowcol":
+        return rc + 0.5, mode, mode  # positions are [row, col]; cell centres
+    if (terrain is None or terrain.transform is None
+            or ((mode == "lonlat" or named is not None) and terrain.crs is None)):
+        raise error(f"{src}: the map has no georeferencing; use \"coords\": \"rowcol\"")
+    centres = np.stack(terrain.xy(rc[:, 0], rc[:, 1]), axis=1)
+    if named is None:
+        return centres, mode, mode
+    from .georef import reproject
+
+    try:
+        x, y = reproject(terrain.crs, named, centres[:, 0], centres[:, 1])
+    except InvalidParameterError as err:
+        raise error(f"{src}: 'crs' {_short(named)!r}: {_short(err, 160)}") from None
+    out = np.stack([x, y], axis=1)
+    return np.where(np.isfinite(out), out, np.nan), mode, _short(named)
+
+
 def geometry_nodes(terrain, geom, centres, mode, src="polygons", i=0) -> np.ndarray:
     """Bool mask of the nodes whose cell centre (``centres``, in ``mode``'s
     coordinates) lies inside the polygons of the GeoJSON geometry ``geom`` (holes
@@ -299,7 +354,9 @@ def geometry_nodes(terrain, geom, centres, mode, src="polygons", i=0) -> np.ndar
             try:
                 rings = [np.stack(from_lonlat(terrain.crs, a[:, 0], a[:, 1]), axis=1) for a in rings]
             except InvalidParameterError as err:
-                raise InvalidScenarioError(f"{src}: feature {i}: {err}") from None
+                hint = ("; positions in the map's CRS need \"coords\": \"xy\" (or a 'crs' member naming their CRS)"
+                        if "not a lon,lat point" in str(err) else "")
+                raise InvalidScenarioError(f"{src}: feature {i}: {err}{hint}") from None
         hit = Path(rings[0]).contains_points(centres)
         for hole in rings[1:]:
             hit &= ~Path(hole).contains_points(centres)
@@ -336,18 +393,9 @@ def polygon_obstacles(terrain, graph, geojson, p, src="obstacles") -> list:
     feats = geojson.get("features") if geojson["type"] == "FeatureCollection" else [geojson]
     if not isinstance(feats, list):
         raise InvalidScenarioError(f"{src}: 'features' must be a list of GeoJSON features")
-    mode = geojson.get("coords", "lonlat")
-    if mode not in ("lonlat", "xy", "rowcol"):
-        raise InvalidScenarioError(f"{src}: 'coords' must be lonlat, xy or rowcol, got {short_repr(mode, 40)}")
     if graph.node_rc is None:
         raise InvalidScenarioError(f"{src}: polygon obstacles need a grid map")
-    rc = graph.node_rc
-    if mode == "rowcol":
-        centres = rc + 0.5  # positions are [row, col]; cell centres
-    else:
-        if terrain is None or terrain.transform is None:
-            raise InvalidScenarioError(f"{src}: the map has no georeferencing; use \"coords\": \"rowcol\"")
-        centres = np.stack(terrain.xy(rc[:, 0], rc[:, 1]), axis=1)
+    centres, mode, where = document_centres(terrain, graph.node_rc, geojson, src)
     out = []
     for i, f in enumerate(feats):
         if not isinstance(f, dict):
@@ -356,7 +404,7 @@ def polygon_obstacles(terrain, graph, geojson, p, src="obstacles") -> list:
         e = graph.edges
         edges = np.flatnonzero(inside[e[:, 0]] & inside[e[:, 1]])
         if len(edges) == 0:
-            raise InvalidScenarioError(f"{src}: feature {i} holds no edge of the map (is it on the map, in {mode}?)")
+            raise InvalidScenarioError(f"{src}: feature {i} holds no edge of the map (is it on the map, in {where}?)")
         props = f.get("properties") or {}
         if not isinstance(props, dict):
             raise InvalidScenarioError(f"{src}: feature {i} has properties that are not an object")

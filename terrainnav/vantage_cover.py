@@ -194,7 +194,7 @@ def within_mask(terrain, graph, geojson, src="within"):
     not polygons, or polygons that hold no node of the map.
     """
     from .errors import InvalidScenarioError
-    from .obstacles import geometry_nodes
+    from .obstacles import document_centres, geometry_nodes
 
     if not isinstance(geojson, dict) or geojson.get("type") not in ("FeatureCollection", "Feature", "Polygon",
                                                                     "MultiPolygon"):
@@ -207,62 +207,14 @@ def within_mask(terrain, graph, geojson, src="within"):
         feats = [{"geometry": geojson}]
     if not isinstance(feats, list) or not feats:
         raise InvalidParameterError(f"{src}: 'features' must be a non-empty list of GeoJSON features")
-    named = _named_crs(geojson, src)
-    if named is not None and "coords" in geojson:
-        raise InvalidParameterError(f"{src}: give 'coords' or 'crs', not both")
-    mode = geojson.get("coords", "lonlat" if named is None else "xy")
-    if mode not in ("lonlat", "xy", "rowcol"):
-        raise InvalidParameterError(f"{src}: 'coords' must be lonlat, xy or rowcol")
-    rc = graph.node_rc
-    if mode == "rowcol":
-        centres = rc + 0.5
-    else:
-        if terrain.transform is None or ((mode == "lonlat" or named is not None) and terrain.crs is None):
-            raise InvalidParameterError(f"{src}: the map has no georeferencing; use \"coords\": \"rowcol\"")
-        centres = np.stack(terrain.xy(rc[:, 0], rc[:, 1]), axis=1)
-        if named is not None:
-            centres = _centres_in(terrain.crs, named, centres, src)
+    centres, mode, where = document_centres(terrain, graph.node_rc, geojson, src, InvalidParameterError)
     inside = np.zeros(graph.n_nodes, dtype=bool)
     try:
         for i, f in enumerate(feats):
             geom = f.get("geometry") if isinstance(f, dict) else None
             inside |= geometry_nodes(terrain, geom, centres, mode, src, i)
     except InvalidScenarioError as err:
-        msg = str(err).replace("obstacles must be", "areas must be")
-        if "not a lon,lat point" in msg:
-            msg += "; positions in the map's CRS need \"coords\": \"xy\" (or a 'crs' member naming their CRS)"
-        raise InvalidParameterError(msg) from None
+        raise InvalidParameterError(str(err).replace("obstacles must be", "areas must be")) from None
     if not inside.any():
-        where = mode if named is None else _short(named)
         raise InvalidParameterError(f"{src}: the polygon holds no node of the map (is it on the map, in {where}?)")
     return inside
-
-
-def _short(text, n=60):
-    text = " ".join(str(text).split())
-    return text if len(text) <= n else text[:n - 3] + "..."
-
-
-def _named_crs(geojson, src):
-    """The CRS a GeoJSON ``"crs"`` member names (``{"type": "name", "properties": {"name": ...}}``), or None."""
-    crs = geojson.get("crs")
-    if crs is None:
-        return None
-    props = crs.get("properties") if isinstance(crs, dict) and crs.get("type") == "name" else None
-    name = props.get("name") if isinstance(props, dict) else None
-    if not isinstance(name, str) or not name.strip() or len(name) > 10000:
-        raise InvalidParameterError(f"{src}: 'crs' must be {{\"type\": \"name\", \"properties\": "
-                                    f"{{\"name\": \"EPSG:N\"}}}} (or leave it out for lon/lat)")
-    return name.strip()
-
-
-def _centres_in(map_crs, crs, centres, src):
-    """Cell centres (map x/y) reprojected to the CRS ``crs`` of a GeoJSON document."""
-    from .georef import reproject
-
-    try:
-        x, y = reproject(map_crs, crs, centres[:, 0], centres[:, 1])
-    except InvalidParameterError as err:
-        raise InvalidParameterError(f"{src}: 'crs' {_short(crs)!r}: {_short(err, 160)}") from None
-    out = np.stack([x, y], axis=1)
-    return np.where(np.isfinite(out), out, np.nan)  # a centre outside the CRS's area is inside no polygon

@@ -52,6 +52,53 @@ def test_polygon_removes_exactly_the_edges_inside(utm, mode):
     assert len(obs.edges) == 3 * 3 + 2 * 4  # 3 rows x 3 horizontal + 2 x 4 vertical
 
 
+def _in_crs(ring_xy, crs):
+    from terrainnav.georef import reproject
+
+    x, y = reproject("EPSG:32616", crs, [p[0] for p in ring_xy], [p[1] for p in ring_xy])
+    return [[float(a), float(b)] for a, b in zip(x, y)]
+
+
+@pytest.mark.parametrize("name, ring", [
+    # what QGIS / ogr2ogr write for a layer saved in the map's CRS, or in another one
+    ("urn:ogc:def:crs:EPSG::32616", lambda xy: xy),
+    ("urn:ogc:def:crs:OGC:1.3:CRS84", lambda xy: _in_crs(xy, "OGC:CRS84")),
+    ("EPSG:32617", lambda xy: _in_crs(xy, "EPSG:32617")),
+])
+def test_a_crs_member_puts_the_positions_in_that_crs(utm, name, ring):
+    t, g = utm
+    cells = {(r, c) for r in range(1, 4) for c in range(2, 6)}
+    geom = {"type": "Polygon", "coordinates": [ring(ring_in(t, box_rc(1, 3, 2, 5), "xy"))]}
+    gj = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": name}},
+          "features": [{"type": "Feature", "geometry": geom}]}
+    (obs,) = polygon_obstacles(t, g, gj, 0.5)
+    np.testing.assert_array_equal(obs.edges, expected_edges(g, cells))
+
+
+@pytest.mark.parametrize("top, match", [
+    ({"coords": "xy", "crs": {"type": "name", "properties": {"name": "EPSG:32616"}}}, "'coords' or 'crs', not both"),
+    ({"crs": {"type": "link", "properties": {"href": "x.prj"}}}, "'crs' must be"),
+    ({"crs": {"type": "name", "properties": {"name": "not a crs"}}}, "'crs' 'not a crs'"),
+    ({}, "positions in the map's CRS need"),  # map metres read as lon/lat: the hint names both ways out
+])
+def test_a_bad_crs_member_is_named(utm, top, match):
+    t, g = utm
+    gj = {"type": "FeatureCollection", **top, "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring_in(t, box_rc(1, 3, 2, 5), "xy")]}}]}
+    with pytest.raises(InvalidScenarioError, match=match) as e:
+        polygon_obstacles(t, g, gj, 0.5, "obs.geojson")
+    assert str(e.value).startswith("obs.geojson: ") and "\n" not in str(e.value)
+
+
+def test_a_crs_member_needs_a_georeferenced_map():
+    t = Terrain.from_array(np.zeros((6, 8)), cell_size=(30.0, 30.0))
+    gj = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": "EPSG:32616"}},
+          "features": [{"type": "Feature", "geometry": {"type": "Polygon",
+                                                        "coordinates": [[[1, 1], [1, 3], [3, 3], [1, 1]]]}}]}
+    with pytest.raises(InvalidScenarioError, match="no georeferencing"):
+        polygon_obstacles(t, grid_graph(t, 4), gj, 0.5, "obs.geojson")
+
+
 def test_hole_keeps_its_edges(utm):
     t, g = utm
     outer = ring_in(t, box_rc(0, 4, 0, 6), "lonlat")

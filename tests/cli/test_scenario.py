@@ -60,6 +60,21 @@ def test_bad_input(map_file, tmp_path, args, match):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("top, match", [
+    # the map's metres read in another CRS land nowhere on it; the line names the CRS
+    ({"crs": {"type": "name", "properties": {"name": "EPSG:32617"}}}, "(is it on the map, in EPSG:32617?)"),
+    ({"crs": {"type": "name", "properties": {"name": "EPSG:32617"}}, "coords": "rowcol"}, "not both"),
+    ({"crs": {"type": "link"}}, "'crs' must be"),
+])
+def test_a_crs_member_the_map_cannot_take_exits_2(map_file, tmp_path, top, match):
+    f = tmp_path / "o.geojson"
+    f.write_text(json.dumps({"type": "FeatureCollection", **top, "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [[[2, 5], [4, 5], [4, 7], [2, 5]]]}}]}))
+    out = tmp_path / "bad.json"
+    assert_error(run("scenario", map_file, "--start", "0,9", "--goal", "9,0", "--obstacles", f, "-o", out), match)
+    assert not out.exists()
+
+
 def test_writes_version_2_that_references_the_map(map_file, scenario_file):
     d = json.loads(scenario_file.read_text())
     assert d["version"] == 2 and d["map"]["path"] == "m.npz" and "edges" not in d

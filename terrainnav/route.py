@@ -36,8 +36,9 @@ class Route:
     ``outputs`` when files were written.  On a tour, ``route`` is the
     intended tour (legs joined), ``cost``, ``obs_reward``, ``reward`` and
     ``candidates`` are summed over its legs, ``shortest_cost`` is the
-    unblocked shortest tour, ``vantage_points`` is empty (the utility changes
-    from leg to leg) and ``order``, ``waypoints`` and ``legs``
+    unblocked shortest tour, ``vantage_points`` prices each leg's view by the
+    utility that leg was planned with (each with its ``leg``; an edge seen on
+    an earlier leg adds nothing) and ``order``, ``waypoints`` and ``legs``
     (:func:`terrainnav.route_tour.tour_report`) follow the figures.
 
     The route in figures (:mod:`terrainnav.route_stats`): ``intended`` and
@@ -133,7 +134,7 @@ def plan_route(source, *, lam=3.0, truth_seed=None, seed=0, agent_options=None, 
                           [scenario.start])
             plan = agent.plan(k)
         plan_ms = (time.perf_counter() - t0) * 1e3
-        report = _report(scenario, agent, plan, sp_cost)
+        report = _report(scenario, agent, plan, sp_cost, tour)
     mission = None
     if truth_seed is not None:
         real = scenario.draw_realization(np.random.default_rng(truth_seed))
@@ -200,7 +201,27 @@ def _plan_tour(scenario, agent, seed):
     return tour, Plan(np.asarray(tour.path, dtype=np.int64), float(tour.cost), obs, reward, info)
 
 
-def _report(scenario, agent, plan, sp_cost) -> dict:
+def _tour_gains(scenario, tour) -> list:
+    """The observation gains of a tour, leg by leg: each leg's view priced by the utility it was planned with.
+
+    An edge seen on an earlier leg adds nothing later; the best ``TOP_VANTAGE``
+    over the tour, each with its ``leg`` and its ``step`` on the joined tour.
+    """
+    from .vantage import route_gains
+
+    g = scenario.graph
+    seen = np.zeros(g.n_edges, dtype=bool)
+    out, step0 = [], 0
+    for i, (leg, u) in enumerate(zip(tour.legs, tour.utilities)):
+        path = np.asarray(leg.path, dtype=np.int64)
+        if u is not None:
+            out += [{**d, "leg": i} for d in route_gains(g, scenario.visibility, path, u, TOP_VANTAGE, seen, step0)]
+        step0 += max(0, len(path) - 1)
+    out.sort(key=lambda d: (-d["gain"], d["step"]))
+    return out[:TOP_VANTAGE]
+
+
+def _report(scenario, agent, plan, sp_cost, tour=None) -> dict:
     from .vantage import route_gains
 
     g = scenario.graph
@@ -215,9 +236,9 @@ def _report(scenario, agent, plan, sp_cost) -> dict:
         "shortest_cost": sp_cost,
         "detour": plan.cost - sp_cost,
         "candidates": plan.info.get("candidates"),
-        # a tour's utility changes from leg to leg, so one list of gains over it would mislead
-        "vantage_points": [] if scenario.waypoints else route_gains(g, scenario.visibility, plan.path,
-                                                                    agent.utility, TOP_VANTAGE),
+        # a tour's utility changes from leg to leg: each leg is priced by its own
+        "vantage_points": (_tour_gains(scenario, tour) if tour is not None else
+                           route_gains(g, scenario.visibility, plan.path, agent.utility, TOP_VANTAGE)),
         "obstacles": scenario.n_obstacles,
         "mission": None,
     }
@@ -303,7 +324,8 @@ def format_route(rep: dict, verbose: bool = False) -> str:
     else:
         lines.append(f"vantage points on the {where} route: none")
     if verbose and rep["vantage_points"]:
-        vp = ", ".join(f"{_fmt_node(d)} step {d['step']} gain {d['gain']:.3f}" for d in rep["vantage_points"])
+        vp = ", ".join(f"{_fmt_node(d)} step {d['step']}{' (leg %d)' % (d['leg'] + 1) if 'leg' in d else ''} "
+                       f"gain {d['gain']:.3f}" for d in rep["vantage_points"])
         lines.append(f"observation gains on the intended route: {vp}")
     m = rep["mission"]
     if m is not None:

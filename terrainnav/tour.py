@@ -12,7 +12,7 @@ from each stop to the next.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -64,12 +64,14 @@ class TourPlan:
 
     ``legs`` holds the agent's first :class:`~terrainnav.planning.base.Plan`
     of every leg, ``path`` the legs joined (each waypoint once), ``cost`` the
-    sum of the legs' costs on the map.
+    sum of the legs' costs on the map, ``utilities`` the edge utility the
+    agent planned each leg with (a copy; None for an agent without one).
     """
 
     legs: list
     path: np.ndarray
     cost: float
+    utilities: list = field(default_factory=list)
 
 
 def plan_tour(scenario, agent: Agent, rng: np.random.Generator) -> TourPlan:
@@ -99,7 +101,7 @@ def plan_tour(scenario, agent: Agent, rng: np.random.Generator) -> TourPlan:
     open_mask = np.ones(g.n_edges, dtype=bool)
     observed = np.zeros(g.n_edges, dtype=bool)
     agent.begin(scenario, rng)
-    plans = []
+    plans, utilities = [], []
     for leg in range(len(stops) - 1):
         know = Knowledge(scenario, stops[leg], open_mask, observed, 0, [stops[leg]], goal=stops[leg + 1], leg=leg)
         if leg:
@@ -109,4 +111,6 @@ def plan_tour(scenario, agent: Agent, rng: np.random.Generator) -> TourPlan:
             what = "the goal" if leg == len(stops) - 2 else f"waypoint {leg + 1} (node {stops[leg + 1]})"
             raise GoalUnreachable(f"{what} cannot be reached from node {stops[leg]} on the map")
         plans.append(plan)
-    return TourPlan(plans, join_legs([p.path for p in plans]), float(sum(p.cost for p in plans)))
+        u = getattr(agent, "utility", None)
+        utilities.append(None if u is None else np.array(u, dtype=np.float64))
+    return TourPlan(plans, join_legs([p.path for p in plans]), float(sum(p.cost for p in plans)), utilities)

@@ -88,7 +88,7 @@ def route_vantage_points(graph, visibility, route, k=3, observed=None, candidate
     return [(i, int(route[i]), reveals[i]) for i in sorted(chosen)]
 
 
-def route_gains(graph, visibility, path, utility, top=10):
+def route_gains(graph, visibility, path, utility, top=10, seen=None, step0=0):
     """Nodes of ``path`` whose view newly adds utility from edges not incident to them.
 
     Walking ``path`` in order (its last node, the goal, excluded), each node's
@@ -96,6 +96,9 @@ def route_gains(graph, visibility, path, utility, top=10):
     the ones it touches.  Returns dicts ``node``, ``row``, ``col`` (grid
     graphs only), ``step`` and ``gain`` (rounded to 6 decimals), best first
     (ties: earlier on the route), at most ``top``; nodes with no gain are left out.
+    ``seen`` (bool, per edge), when given, holds the edges already seen and
+    receives the ones ``path`` sees (a tour's legs, one after the other);
+    ``step0`` is added to the steps.
 
     Examples
     --------
@@ -106,7 +109,7 @@ def route_gains(graph, visibility, path, utility, top=10):
     >>> route_gains(g, vis, np.array([0, 1, 2, 3]), np.array([0.0, 0.0, 0.5]))
     [{'node': 1, 'step': 1, 'gain': 0.5}]
     """
-    seen = np.zeros(graph.n_edges, dtype=bool)
+    seen = np.zeros(graph.n_edges, dtype=bool) if seen is None else seen
     out = []
     nodes = np.asarray(path, dtype=np.int64)[:-1]
     # only edges of positive utility can add a gain: ask the visibility for those alone
@@ -121,7 +124,7 @@ def route_gains(graph, visibility, path, utility, top=10):
         if gain > 0:
             out.append((gain, j, v))
     out.sort(key=lambda t: (-t[0], t[1]))
-    return [{**_where(graph, v), "step": j, "gain": round(gain, 6)} for gain, j, v in out[:top]]
+    return [{**_where(graph, v), "step": step0 + j, "gain": round(gain, 6)} for gain, j, v in out[:top]]
 
 
 def _where(graph, v):

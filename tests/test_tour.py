@@ -374,3 +374,31 @@ def test_the_prior_agents_fly_tours_too(spec):
         check_tour(s, m, blocked, oracle_legs(true_digraph(s.graph, blocked), s.stops))
         flown += 1
     assert flown >= 5
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_tour_prices_each_legs_view_with_its_own_utility(seed, monkeypatch):
+    """The preview's gains on a tour, against a plain walk over the legs (an edge seen once adds no more)."""
+    from terrainnav import route
+
+    s = random_scenario(seed)
+    if not all(np.isfinite(oracle_legs(true_digraph(s.graph, np.zeros(s.graph.n_edges, bool)), s.stops))):
+        return
+    t = plan_tour(s, RewardAgent(3.0, n=3, r=2), np.random.default_rng(0))
+    assert len(t.utilities) == len(t.legs)
+    monkeypatch.setattr(route, "TOP_VANTAGE", 10**6)
+    got = route._tour_gains(s, t)
+    g, want, seen, step0 = s.graph, [], set(), 0
+    for i, (leg, u) in enumerate(zip(t.legs, t.utilities)):
+        path = leg.path.tolist()
+        for j, v in enumerate(path[:-1]):
+            new = {int(e) for e in s.visibility.row(v) if u[e] > 0} - seen
+            seen |= new
+            gain = sum(u[e] for e in new if v not in g.edges[e].tolist())
+            if gain > 0:
+                want.append((i, step0 + j, v, round(gain, 6)))
+        step0 += len(path) - 1
+    assert sorted((d["leg"], d["step"], d["node"], d["gain"]) for d in got) == sorted(want)
+    assert [d["gain"] for d in got] == sorted((d["gain"] for d in got), reverse=True)
+    joined = t.path.tolist()
+    assert all(joined[d["step"]] == d["node"] for d in got)

@@ -100,7 +100,10 @@ def test_plan_reports_waypoints_legs_and_the_order(map_file):
     for leg in legs:
         assert leg["plan_cost"] == pytest.approx(leg["shortest_cost"])
     assert rep["shortest_cost"] == pytest.approx(sum(l["shortest_cost"] for l in legs))
-    assert rep["vantage_points"] == []
+    # the gains of each leg's view, priced by the utility that leg was planned with
+    gains = rep["vantage_points"]
+    assert gains and all(0 <= d["leg"] < len(legs) and route[d["step"]] == d["node"] for d in gains)
+    assert [d["gain"] for d in gains] == sorted((d["gain"] for d in gains), reverse=True)
 
 
 def test_plan_flies_the_tour_and_says_where_each_waypoint_was_reached(map_file, tmp_path):

@@ -76,58 +76,78 @@ def oval_edges(graph, center_rc, radii) -> np.ndarray:
     return np.flatnonzero(inside[e[:, 0]] & inside[e[:, 1]]).astype(np.int64)
 
 
-def oval_obstacles(graph, ovals, p, start, goal, *, skip_unusable=False) -> list:
+def oval_obstacles(graph, ovals, p, start, goal, *, skip_unusable=False, via=()) -> list:
     """One :class:`~terrainnav.scenario.Obstacle` (probability ``p``) per oval.
 
     ``ovals`` are dicts with ``center_rc`` and ``radii`` (and any more keys,
     kept in the obstacle's ``meta`` after ``"kind": "oval"``).  An oval that
-    holds no edge, or removes an edge at the start or the goal, raises
-    :class:`~terrainnav.errors.InvalidScenarioError`, or is left out with
-    ``skip_unusable=True``.
+    holds no edge, or removes an edge at the start, the goal or a waypoint
+    (``via``), raises :class:`~terrainnav.errors.InvalidScenarioError`, or is
+    left out with ``skip_unusable=True``.
     """
     out = []
+    stops = [start, goal, *via]
+    what = "the start, the goal or a waypoint" if len(via) else "the start or the goal"
     for i, o in enumerate(ovals, 1):
         edges = oval_edges(graph, o["center_rc"], o["radii"])
         if len(edges) == 0:
             if skip_unusable:
                 continue
             raise InvalidScenarioError(f"oval {i} at {o['center_rc']} with radii {o['radii']} holds no edge")
-        if np.isin(graph.edges[edges], [start, goal]).any():
+        if np.isin(graph.edges[edges], stops).any():
             if skip_unusable:
                 continue
-            raise InvalidScenarioError(f"oval {i} at {o['center_rc']} covers the start or the goal; "
-                                       f"use fewer or smaller ovals")
+            raise InvalidScenarioError(f"oval {i} at {o['center_rc']} covers {what}; use fewer or smaller ovals")
         out.append(Obstacle(edges, float(p), {"kind": "oval", **o}))
     return out
 
 
-def path_ovals(graph, start, goal, k, p, radii=None) -> list:
+def path_ovals(graph, start, goal, k, p, radii=None, via=()) -> list:
     """``k`` oval obstacles along the unblocked shortest path (module docstring).
 
-    ``radii`` ``(a, b)`` in cells defaults to :func:`default_oval_radii`; the
-    long one lies across the path's direction over five nodes around the centre.
+    With waypoints ``via`` the path is the shortest tour through them in the
+    order given (legs joined), and no oval may cover a waypoint.  ``radii``
+    ``(a, b)`` in cells defaults to :func:`default_oval_radii`; the long one
+    lies across the path's direction over five nodes around the centre.
     """
-    from .planning.sampling import shortest_path
+    from .tour import join_legs, shortest_tour
 
     if graph.node_rc is None:
         raise InvalidScenarioError("automatic obstacles need a grid map")
-    path, _ = shortest_path(graph, start, goal)
-    if path is None:
-        raise InvalidScenarioError(f"the goal {goal} is not reachable from the start {start} on the map")
+    stops = [start, *via, goal]
+    legs, _ = shortest_tour(graph, stops)
+    for i, leg in enumerate(legs):
+        if leg is None:
+            what = "the goal" if i == len(legs) - 1 else f"waypoint {i + 1} (node {stops[i + 1]})"
+            raise InvalidScenarioError(f"{what} is not reachable from node {stops[i]} on the map")
+    path = join_legs(legs)
     if radii is None:
         radii = default_oval_radii(graph.grid_shape)
     a, b = float(max(radii)), float(min(radii))
     rc = graph.node_rc
-    ovals = []
-    for i in range(1, k + 1):
-        j = int(round(i * (len(path) - 1) / (k + 1)))
-        lo, hi = max(0, j - 2), min(len(path) - 1, j + 2)
+    n = len(path)
+
+    def oval_at(j):
+        lo, hi = max(0, j - 2), min(n - 1, j + 2)
         d = rc[path[hi]] - rc[path[lo]]
         # long axis across the path: a path running along columns gets a tall oval
         radii_rc = [a, b] if abs(d[1]) >= abs(d[0]) else [b, a]
-        ovals.append({"center_rc": [int(rc[path[j], 0]), int(rc[path[j], 1])], "radii": radii_rc,
-                      "role": "on-path"})
-    return oval_obstacles(graph, ovals, p, start, goal)
+        return {"center_rc": [int(rc[path[j], 0]), int(rc[path[j], 1])], "radii": radii_rc, "role": "on-path"}
+
+    def clear(o):
+        edges = oval_edges(graph, o["center_rc"], o["radii"])
+        return len(edges) > 0 and not np.isin(graph.edges[edges], stops).any()
+
+    ovals = []
+    for i in range(1, k + 1):
+        j = int(round(i * (n - 1) / (k + 1)))
+        # an oval that would cover a stop moves along the path, within its share of it, to the
+        # nearest place that covers none (a tour's waypoint often sits where an oval would);
+        # when there is none it stays, and oval_obstacles says why it cannot be used
+        reach = (n - 1) // (2 * (k + 1))
+        places = [j] + [j + e for d in range(1, reach + 1) for e in (d, -d) if 0 < j + e < n - 1]
+        ovals.append(next((o for o in map(oval_at, places) if clear(o)), oval_at(j)))
+    return oval_obstacles(graph, ovals, p, start, goal, via=via)
 
 
 def least_cost_path(graph, start, goal) -> np.ndarray:

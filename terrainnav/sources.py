@@ -54,12 +54,14 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
     polygons : path or dict, optional
         GeoJSON polygons, one obstacle each (:func:`terrainnav.obstacles.polygon_obstacles`).
     ovals : int, optional
-        That many ovals along the shortest path (:func:`terrainnav.obstacles.path_ovals`),
-        of ``radii`` ``(a, b)`` cells (default scaled with the grid).
+        That many ovals along the shortest path (:func:`terrainnav.obstacles.path_ovals`)
+        -- with ``via``, the shortest tour through the waypoints in the order ``order``
+        picks with nothing blocked --
+        of ``radii`` ``(a, b)`` cells (default scaled with the grid); none covers a stop.
     terrain_ovals : bool
         The three ovals of the natural-terrain experiment
         (:func:`terrainnav.obstacles.terrain_ovals`, placed with ``seed``);
-        those that hold no edge or touch the start or goal are left out.
+        those that hold no edge or touch the start, the goal or a waypoint are left out.
     p : float
         Blockage probability of each obstacle (a polygon's ``properties.p`` overrides it).
     name : str
@@ -107,8 +109,11 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
             data, src = read_json(polygons, "obstacles", InvalidScenarioError), str(Path(polygons))
         obs = ob.polygon_obstacles(t, g, data, p, src)
     elif ovals:
+        # along the tour --order picks with nothing blocked (the obstacles' order comes after them)
+        along = wps if order == "given" or not wps else order_tour(Scenario(g, vis, s, e, (), t, waypoints=wps),
+                                                                   order).waypoints
         try:
-            obs = ob.path_ovals(g, s, e, ovals, p, radii)
+            obs = ob.path_ovals(g, s, e, ovals, p, radii, via=along)
         except InvalidScenarioError as err:
             raise InvalidScenarioError(f"--auto-obstacles {ovals}: {err}") from None
     elif terrain_ovals:
@@ -119,7 +124,7 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
         placed = ob.terrain_ovals(t, g, s, e, radii=ob.default_oval_radii(g.grid_shape),
                                   separation=ob.default_separation(g.grid_shape),
                                   rng=np.random.default_rng(int(seed)))
-        obs = ob.oval_obstacles(g, placed, p, s, e, skip_unusable=True)
+        obs = ob.oval_obstacles(g, placed, p, s, e, skip_unusable=True, via=wps)
         meta = {"obstacles": "terrain ovals", "p": float(p)}
     if isinstance(m.meta.get("cost"), str):  # the unit of the costs, for route figures
         meta["cost"] = m.meta["cost"]

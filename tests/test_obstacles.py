@@ -169,6 +169,40 @@ def test_path_ovals_sit_on_the_shortest_path_across_it(utm):
         path_ovals(g, start, goal, 1, 0.5, radii=(9, 9))
 
 
+def test_path_ovals_follow_the_tour_through_the_waypoints(utm):
+    from terrainnav.tour import join_legs, shortest_tour
+
+    t, g = utm
+    node = g.node_of_cell()
+    start, goal, via = int(node[0, 0]), int(node[0, 7]), (int(node[5, 4]),)
+    legs, _ = shortest_tour(g, [start, *via, goal])
+    tour = {tuple(g.node_rc[v]) for v in join_legs(legs)}
+    obs = path_ovals(g, start, goal, 2, 0.4, radii=(1, 1), via=via)
+    assert len(obs) == 2
+    for o in obs:
+        assert tuple(o.meta["center_rc"]) in tour
+        assert not np.isin(g.edges[o.edges], [start, goal, *via]).any()
+    # the tour dips to row 5 for its waypoint: the straight start-goal path never leaves row 0
+    assert max(o.meta["center_rc"][0] for o in obs) >= 2
+    # one oval: its place halfway along the tour is the waypoint's; it moves along the tour off it
+    (o,) = path_ovals(g, start, goal, 1, 0.4, radii=(1, 1), via=via)
+    assert tuple(o.meta["center_rc"]) in tour and not np.isin(g.edges[o.edges], [start, goal, *via]).any()
+    with pytest.raises(InvalidScenarioError, match="covers the start, the goal or a waypoint"):
+        path_ovals(g, start, goal, 1, 0.5, radii=(9, 9), via=via)
+
+
+def test_path_ovals_name_the_leg_that_cannot_be_walked():
+    z = np.zeros((4, 6))
+    z[:, 3] = np.nan  # a wall of nodata: columns 4-5 are cut off
+    t = Terrain.from_array(z, cell_size=(30.0, 30.0))
+    g = grid_graph(t, 4)
+    node = g.node_of_cell()
+    with pytest.raises(InvalidScenarioError, match=r"waypoint 1 \(node \d+\) is not reachable from node"):
+        path_ovals(g, int(node[0, 0]), int(node[3, 0]), 1, 0.5, via=(int(node[0, 5]),))
+    with pytest.raises(InvalidScenarioError, match="the goal is not reachable from node"):
+        path_ovals(g, int(node[0, 0]), int(node[0, 5]), 1, 0.5)
+
+
 def test_chebyshev_to_equals_the_pairwise_distance():
     """The distance transform against the nodes x targets minimum, on grids with nodata."""
     from terrainnav.obstacles import chebyshev_to

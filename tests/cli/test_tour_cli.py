@@ -188,3 +188,24 @@ def test_whole_tour_utility_is_an_option(map_file):
         assert rep["mission"]["reached"] and len(rep["legs"]) == 4
         assert rep["mission"]["cost"] >= rep["mission"]["true_shortest_cost"] - 1e-9
 
+
+
+@pytest.mark.parametrize("order", ["given", "best"])
+def test_auto_obstacles_lie_along_the_tour_and_off_its_stops(map_file, tmp_path, order):
+    """The ovals sit on the unblocked shortest tour in the order --order picks with nothing blocked."""
+    from terrainnav.sources import order_tour
+    from terrainnav.tour import join_legs, shortest_tour
+
+    out = tmp_path / "t.json"
+    assert_ok(run("scenario", map_file, "--start", "0,9", "--goal", "9,0", *via_args(), "--order", order,
+                  "--auto-obstacles", 2, "--radii", "1,1", "-o", out))
+    s = Scenario.load(out)
+    bare = Scenario(s.graph, s.visibility, s.start, s.goal, (), s.terrain,
+                    waypoints=tuple(node_at(map_file, *map(int, p.split(","))) for p in VIA))
+    along = bare if order == "given" else order_tour(bare, order)
+    legs, _ = shortest_tour(s.graph, along.stops)
+    tour = {tuple(s.graph.node_rc[v]) for v in join_legs(legs)}
+    assert s.n_obstacles == 2
+    for o in s.obstacles:
+        assert tuple(o.meta["center_rc"]) in tour
+        assert not np.isin(s.graph.edges[o.edges], s.stops).any()

@@ -37,7 +37,7 @@ from .options import Length, memory_limit_opt, PROBABILITY, SEED, LambdaOrAuto, 
                    "(terrainnav.tuning) on the obstacles and their p.")
 @click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each (maps).")
 @click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000),
-              help="K ovals along the shortest path (maps).")
+              help="K ovals along the shortest path, or tour with --via (maps).")
 @click.option("--radii", type=Numbers(2, "A,B", min=0, min_open=True),
               help="Oval radii A,B in cells for --auto-obstacles.")
 @click.option("--p", "p", type=PROBABILITY, default=0.5, show_default=True,

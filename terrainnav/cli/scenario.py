@@ -9,9 +9,11 @@ Obstacles come from
   (positions are ``[row, col]`` in cells, for maps without georeferencing).
   A feature's ``properties.p`` overrides ``--p``.
 - ``--auto-obstacles K``: K ovals centred at ``i / (K + 1)`` (i = 1..K) of
-  the unblocked shortest path, long axis across the path's local direction,
-  radii ``--radii A,B`` cells (default 5,3 scaled by the grid size / 64), as
-  the paper's natural-terrain experiment places ovals on the shortest path.
+  the unblocked shortest path (with ``--via``, the shortest tour in the order
+  ``--order`` picks with nothing blocked; no oval covers a stop), long axis
+  across the path's local direction, radii ``--radii A,B`` cells (default 5,3
+  scaled by the grid size / 64), as the paper's natural-terrain experiment
+  places ovals on the shortest path.
 
 ``--via POINT`` (repeatable) adds waypoints, visited in that order between
 start and goal; ``--order best`` (or ``best-2opt``) reorders them by expected
@@ -43,7 +45,7 @@ from .options import memory_limit_opt, PROBABILITY, CLIError, Numbers, OneLineCo
 @order_opt
 @point_mode_options
 @click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each.")
-@click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000), help="K ovals along the shortest path.")
+@click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000), help="K ovals along the shortest path (or tour, with --via).")
 @click.option("--radii", type=Numbers(2, "A,B", min=0, min_open=True),
               help="Oval radii A,B in cells for --auto-obstacles (default 5,3 x size/64).")
 @click.option("--p", "p", type=PROBABILITY, default=0.5, show_default=True,

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 @st.composite
 def vantage_case(draw):
-    from cli_targets import _file, _options, _output, _value  # cli_targets imports this module
+    from cli_cases import _file, _options, _output, _value
 
     clean = draw(st.integers(0, 9)) < 3  # a run that should succeed
     name, data = draw(_file("map", clean))
@@ -33,7 +33,7 @@ def _sibling(out, name):
 
 @st.composite
 def layers_case(draw):
-    from cli_targets import _file, _options, _output
+    from cli_cases import _file, _options, _output
 
     clean = draw(st.integers(0, 9)) < 3  # a run that should succeed
     name, data = draw(_file("map", clean))

@@ -54,10 +54,10 @@ def scenario_from_map(m, start, goal, *, point_mode="rowcol", polygons=None, ova
     polygons : path or dict, optional
         GeoJSON polygons, one obstacle each (:func:`terrainnav.obstacles.polygon_obstacles`).
     ovals : int, optional
-        That many ovals along the shortest path (:func:`terrainnav.obstacles.path_ovals`)
-        -- with ``via``, the shortest tour through the waypoints in the order ``order``
-        picks with nothing blocked --
-        of ``radii`` ``(a, b)`` cells (default scaled with the grid); none covers a stop.
+        That many ovals of ``radii`` ``(a, b)`` cells (default scaled with the grid)
+        along the unblocked shortest path, or with ``via`` the shortest tour in the
+        order ``order`` picks with nothing blocked (:func:`terrainnav.obstacles.path_ovals`);
+        none covers a stop.
     terrain_ovals : bool
         The three ovals of the natural-terrain experiment
         (:func:`terrainnav.obstacles.terrain_ovals`, placed with ``seed``);

@@ -45,7 +45,8 @@ from .options import memory_limit_opt, PROBABILITY, CLIError, Numbers, OneLineCo
 @order_opt
 @point_mode_options
 @click.option("--obstacles", type=click.Path(dir_okay=False), help="GeoJSON polygons, one obstacle each.")
-@click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000), help="K ovals along the shortest path (or tour, with --via).")
+@click.option("--auto-obstacles", "auto", type=click.IntRange(1, 1000),
+              help="K ovals along the shortest path (or tour, with --via).")
 @click.option("--radii", type=Numbers(2, "A,B", min=0, min_open=True),
               help="Oval radii A,B in cells for --auto-obstacles (default 5,3 x size/64).")
 @click.option("--p", "p", type=PROBABILITY, default=0.5, show_default=True,

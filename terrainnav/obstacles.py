@@ -76,6 +76,11 @@ def oval_edges(graph, center_rc, radii) -> np.ndarray:
     return np.flatnonzero(inside[e[:, 0]] & inside[e[:, 1]]).astype(np.int64)
 
 
+def _touches(graph, edges, nodes) -> bool:
+    """Whether any of ``edges`` ends at one of ``nodes``."""
+    return bool(np.isin(graph.edges[edges], nodes).any())
+
+
 def oval_obstacles(graph, ovals, p, start, goal, *, skip_unusable=False, via=()) -> list:
     """One :class:`~terrainnav.scenario.Obstacle` (probability ``p``) per oval.
 
@@ -86,7 +91,6 @@ def oval_obstacles(graph, ovals, p, start, goal, *, skip_unusable=False, via=())
     left out with ``skip_unusable=True``.
     """
     out = []
-    stops = [start, goal, *via]
     what = "the start, the goal or a waypoint" if len(via) else "the start or the goal"
     for i, o in enumerate(ovals, 1):
         edges = oval_edges(graph, o["center_rc"], o["radii"])
@@ -94,7 +98,7 @@ def oval_obstacles(graph, ovals, p, start, goal, *, skip_unusable=False, via=())
             if skip_unusable:
                 continue
             raise InvalidScenarioError(f"oval {i} at {o['center_rc']} with radii {o['radii']} holds no edge")
-        if np.isin(graph.edges[edges], stops).any():
+        if _touches(graph, edges, [start, goal, *via]):
             if skip_unusable:
                 continue
             raise InvalidScenarioError(f"oval {i} at {o['center_rc']} covers {what}; use fewer or smaller ovals")
@@ -136,7 +140,7 @@ def path_ovals(graph, start, goal, k, p, radii=None, via=()) -> list:
 
     def clear(o):
         edges = oval_edges(graph, o["center_rc"], o["radii"])
-        return len(edges) > 0 and not np.isin(graph.edges[edges], stops).any()
+        return len(edges) > 0 and not _touches(graph, edges, stops)
 
     ovals = []
     for i in range(1, k + 1):

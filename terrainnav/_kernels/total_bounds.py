@@ -86,78 +86,102 @@ def bin_geometry(xmax, B):
 
 
 @njit(cache=True, nogil=True)
-def bin_column(hb, rp, cp, n, i0, f0, i1, f1, eb, invk, drop_hi, drop_lo, ninf, ub, lb, hk, mx, mn):
-    """The bin's crossings of column line ``k`` (frame column ``cp``): their bounds added into ``ub, lb``.
+def _end(hb, r, cp, n, f, ninf, out):
+    """The crossing heights of a bin's end on a column line: rows ``r`` and ``r + 1`` at fraction ``f``.
 
-    The crossing height runs piecewise linearly from one end of the bin to
-    the other, so the two ends and the cells between bound it (a NaN end,
-    which touches nodata, is an ignored crossing: ``-inf``).  ``eb``: the
-    observers' eye heights plus the tolerance; ``invk``: ``1/k``;
-    ``drop_hi`` and ``drop_lo``: the least and the most curvature drop of
-    the bin's crossings, as slopes.  ``hk``, when not empty, receives the
-    new ``ub``.  Every number is of the bounds' type (``hb``'s), so that a
-    float32 sweep stays float32 throughout; ``ninf`` is ``-inf`` in it.
+    A NaN (the end touches nodata) is an ignored crossing: ``-inf``.
     """
-    last = i1 if f1 > 0.0 else i1 - 1
-    inner = last >= i0 + 1
-    if inner:
-        row = hb[rp + i0 + 1, cp:cp + n]
+    ra = hb[r, cp:cp + n]
+    if f == 0.0:
         for j in range(n):
-            mx[j] = row[j]
-            mn[j] = row[j]
-        for m in range(i0 + 2, last + 1):
-            row = hb[rp + m, cp:cp + n]
-            for j in range(n):
-                c = row[j]
-                mx[j] = _max(mx[j], c)
-                mn[j] = _min(mn[j], c)
-    ra0 = hb[rp + i0, cp:cp + n]
-    rb0 = hb[rp + i0 + 1, cp:cp + n]
-    ra1 = hb[rp + i1, cp:cp + n]
-    rb1 = hb[rp + i1 + 1, cp:cp + n]
-    on0 = f0 == 0.0
-    on1 = f1 == 0.0
-    store = hk.shape[0] > 0
+            out[j] = ra[j]
+        return
+    rb = hb[r + 1, cp:cp + n]
     for j in range(n):
-        a = ra0[j]
-        z0 = a if on0 else a + f0 * (rb0[j] - a)
-        a = ra1[j]
-        z1 = a if on1 else a + f1 * (rb1[j] - a)
-        z0 = z0 if z0 == z0 else ninf
-        z1 = z1 if z1 == z1 else ninf
-        hi = _max(z0, z1)
-        lo = _min(z0, z1)
-        if inner:
-            hi = _max(hi, mx[j])
-            lo = _min(lo, mn[j])
-        e = eb[j]
-        u = _max(ub[j], (hi - e) * invk - drop_hi)
-        ub[j] = u
-        lb[j] = _max(lb[j], (lo - e) * invk - drop_lo)
-        if store:
-            hk[j] = u
+        a = ra[j]
+        z = a + f * (rb[j] - a)
+        out[j] = z if z == z else ninf
 
 
 @njit(cache=True, nogil=True)
-def bin_rows(hb, rp, cp, n, s, e_, rows, xa, xb, ixa, ixb, rdrop, eb, ub):
-    """The bin's crossings of row lines between columns ``k - 1`` and ``k``: their slopes' bound added into ``ub``.
+def bin_slab(hb, rp, cp, n, k, b_lo, b_hi, B, geo, eb, ninf, UB, LB, hist, hi, store, zz, mx, mn):
+    """The crossings of bins ``b_lo..b_hi`` between columns ``k - 1`` and ``k`` (frame column ``cp``), added to their bounds.
 
-    ``rdrop[q]``: the least curvature drop on stretch ``q``, as a slope.
+    For each bin, first the row lines it crosses in the slab (on a row line
+    the slope is monotone in ``x``, so the two ends of the stretch bound
+    it), then column line ``k``: there the crossing height runs piecewise
+    linearly from one end of the bin to the other, so the two ends and the
+    cells between bound it.  A bin's upper end is the next bin's lower end,
+    so each end is interpolated once (``zz`` holds the last two).  ``eb``:
+    the observers' eye heights plus the tolerance; the curvature drops
+    (``geo``, from :func:`frame_geometry`) lower ``UB`` by the least and
+    ``LB`` by the most drop of the bin's crossings.  When ``store``,
+    ``hist[hi]`` receives the new ``UB``.  Every number is of the bounds'
+    type (``hb``'s), so that a float32 sweep stays float32 throughout;
+    ``ninf`` is ``-inf`` in it.
     """
-    for q in range(s, e_):
-        m = rows[q]
-        ra = hb[rp + m, cp - 1:cp - 1 + n]
-        rb = hb[rp + m, cp:cp + n]
-        x0 = xa[q]
-        x1 = xb[q]
-        i0 = ixa[q]
-        i1 = ixb[q]
-        drop = rdrop[q]
-        for j in range(n):
-            a = ra[j]
-            d = rb[j] - a
-            e = eb[j]
-            ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)
+    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb, invk, dhi, dlo, rdrop = geo
+    nb = 2 * B
+    if b_lo > b_hi:
+        return
+    invk_ = invk[k]
+    cur = 0
+    _end(hb, rp + ia[k, b_lo + B], cp, n, fa[k, b_lo + B], ninf, zz[0])
+    for b in range(b_lo, b_hi + 1):
+        bi = b + B
+        ub = UB[bi]
+        lb = LB[bi]
+        for q in range(start[k * nb + bi], start[k * nb + bi + 1]):
+            m = rows[q]
+            ra = hb[rp + m, cp - 1:cp - 1 + n]
+            rb = hb[rp + m, cp:cp + n]
+            x0 = xa[q]
+            x1 = xb[q]
+            i0 = ixa[q]
+            i1 = ixb[q]
+            drop = rdrop[q]
+            for j in range(n):
+                a = ra[j]
+                d = rb[j] - a
+                e = eb[j]
+                ub[j] = _max(_max(ub[j], (a + x0 * d - e) * i0 - drop), (a + x1 * d - e) * i1 - drop)
+        i0 = ia[k, bi]
+        i1 = ib[k, bi]
+        _end(hb, rp + i1, cp, n, fb[k, bi], ninf, zz[1 - cur])
+        z0 = zz[cur]
+        z1 = zz[1 - cur]
+        cur = 1 - cur
+        last = i1 if fb[k, bi] > 0.0 else i1 - 1
+        inner = last >= i0 + 1
+        if inner:
+            row = hb[rp + i0 + 1, cp:cp + n]
+            for j in range(n):
+                mx[j] = row[j]
+                mn[j] = row[j]
+            for m in range(i0 + 2, last + 1):
+                row = hb[rp + m, cp:cp + n]
+                for j in range(n):
+                    c = row[j]
+                    mx[j] = _max(mx[j], c)
+                    mn[j] = _min(mn[j], c)
+        dh = dhi[k, bi]
+        dl = dlo[k, bi]
+        if inner:
+            for j in range(n):
+                e = eb[j]
+                u = _max(ub[j], (_max(_max(z0[j], z1[j]), mx[j]) - e) * invk_ - dh)
+                ub[j] = u
+                lb[j] = _max(lb[j], (_min(_min(z0[j], z1[j]), mn[j]) - e) * invk_ - dl)
+        else:
+            for j in range(n):
+                e = eb[j]
+                u = _max(ub[j], (_max(z0[j], z1[j]) - e) * invk_ - dh)
+                ub[j] = u
+                lb[j] = _max(lb[j], (_min(z0[j], z1[j]) - e) * invk_ - dl)
+        if store:
+            hk = hist[hi, bi]
+            for j in range(n):
+                hk[j] = ub[j]
 
 
 def frame_geometry(geo, B, kc, cmaj2, cmin2, dtype):

@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .total_bounds import bin_column, bin_rows
+from .total_bounds import bin_slab
 
 
 @njit(cache=True, nogil=True)
@@ -133,12 +133,13 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
     cf = cw[0]
     ct = cw[1]
     nvis = 0
+    ntest = 0
     for m in range(na):
         j = amb[m]
         e = ze[j]
         zt = hf[pt + j] + th - kd
         n = pos[kst[m]]
-        stats[3] += n
+        ntest += n
         blocked = False
         # a crossing on a cell (f = 0) reads that cell twice: a + 0 (a - a) is a, and a nodata
         # cell (-inf) gives NaN, which never blocks either
@@ -148,16 +149,17 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
             z = a + cf[c] * (hf[cb[c] + j] - a)
             z -= kc * t * t * d2m
             blocked |= z > e + t * (zt - e) + tol
-        if not blocked:
-            amb[nvis] = j
-            nvis += 1
+        # no branch on the outcome: the next pair's loads need not wait for this one's
+        amb[nvis] = j
+        nvis += not blocked
+    stats[3] += ntest
     return nvis
 
 
 @njit(cache=True, nogil=True)
 def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                major_first, strict, symmetric, L,
-               ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc, stats):
+               ze, eb, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc, stats):
     """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``.
 
     ``hb`` is ``hp - shift`` in the bounds' type (float32 unless the
@@ -173,7 +175,6 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
     nb = 2 * B
     hf = hp.ravel()
     rp = r + P
-    nohist = np.empty(0, UB.dtype)
     for c0 in range(0, Wt, L):
         n = min(L, Wt - c0)
         cp = c0 + P
@@ -216,14 +217,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
             d_hi = min(drmax, Ht - 1 - r)
             b_lo = (d_lo * B) // X
             b_hi = min(B - 1, (d_hi * B) // X)
-            store = k % hs == 0
-            for b in range(b_lo, b_hi + 1):
-                bi = b + B
-                # row lines first, so that the column's pass leaves the final bound in the history
-                bin_rows(hb, rp, cp + k, n, start[k * nb + bi], start[k * nb + bi + 1], rows, xa, xb, ixa, ixb,
-                         rdrop, eb, UB[bi])
-                bin_column(hb, rp, cp + k, n, ia[k, bi], fa[k, bi], ib[k, bi], fb[k, bi], eb, invk[k], dhi[k, bi],
-                           dlo[k, bi], ninf, UB[bi], LB[bi], hist[k // hs, bi] if store else nohist, za, zb)
+            bin_slab(hb, rp, cp + k, n, k, b_lo, b_hi, B, geo, eb, ninf, UB, LB, hist, k // hs, k % hs == 0, zz, za, zb)
             invX = 1.0 / X
             lim = X - 1 if strict else X
             for dr in range(max(-lim, d_lo), min(lim, d_hi) + 1):
@@ -258,14 +252,33 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
                 stats[1] += na
                 if na == 0:
                     continue
-                # the last column each open target still clears (UB only grows)
+                # the last column each open target still clears (UB only grows): the two
+                # latest kept bounds are read for every target with no branch between (their
+                # loads overlap), the few that clear neither search on
+                i0 = k // hs
+                i1 = max(i0 - 1, 0)
+                h0 = hist[i0, bi]
+                h1 = hist[i1, bi]
+                deep = 0
                 for m in range(na):
                     j = amb[m]
                     g = (trow[j] + th - kd - ze[j]) * invX - margin
-                    i = k // hs if g == g else 0
-                    while i > 0 and hist[i, bi, j] > g:
-                        i -= 1
-                    kst[m] = i * hs
+                    s1 = h0[j] > g
+                    s2 = s1 & (h1[j] > g)
+                    i = max(i0 - s1 - s2, 0) if g == g else 0
+                    kst[m] = i
+                    deep += s2 & (i > 0)
+                if deep > 0:
+                    for m in range(na):
+                        i = kst[m]
+                        if i == i1 - 1 and i > 0:
+                            j = amb[m]
+                            g = (trow[j] + th - kd - ze[j]) * invX - margin
+                            while i > 0 and hist[i, bi, j] > g:
+                                i -= 1
+                            kst[m] = i
+                for m in range(na):
+                    kst[m] *= hs
                 nv2 = _refine(hf, rp * Wp + cp, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos, stats)
                 stats[2] += nv2
                 base1 = (rp + dr) * Wp + cp + X
@@ -309,6 +322,7 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         LB = np.empty((2 * B, L), dt)
         hist = np.empty((xmax // hs + 1, 2 * B, L), dt)
         hist[0] = floor  # column 0: no crossing yet; the others are written before they are read
+        zz = np.empty((2, L), dt)
         za = np.empty(L, dt)
         zb = np.empty(L, dt)
         amb = np.empty(L, np.int64)
@@ -319,4 +333,4 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         for r in range(r_lo + task, r_hi, n_task):
             _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                        major_first, strict, symmetric, L,
-                       ze, eb, valid, cnt, code, UB, LB, hist, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])
+                       ze, eb, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])

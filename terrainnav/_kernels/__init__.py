@@ -17,6 +17,31 @@ import numpy as np
 from numba import njit, prange
 
 
+def _prefer_wide_vectors():
+    """Let LLVM use 512-bit vectors on CPUs with AVX-512, where numba's CPU model prefers 256.
+
+    The float32 bound updates of the total viewshed's sweep run 16 lanes
+    wide instead of 8: the 1024² benchmark takes 5-7 % less time
+    (docs/performance.md).  No result changes: no kernel uses fastmath, so
+    every float operation is the same IEEE one at any width, and every sum
+    the kernels vectorise is of integers.  It takes effect when it runs
+    before numba's first compilation in the process (any kernel's first call
+    comes after this module's import); a ``NUMBA_CPU_FEATURES`` of the
+    user's own is left alone.
+    """
+    from numba.core import config
+    from numba.core.codegen import get_host_cpu_features
+
+    if config.CPU_FEATURES is not None:
+        return
+    features = get_host_cpu_features()  # what numba uses by default ('' when LLVM cannot tell)
+    if "+avx512f" in features.split(","):
+        config.CPU_FEATURES = features + ",-prefer-256-bit"
+
+
+_prefer_wide_vectors()
+
+
 @njit(cache=True, nogil=True)
 def collect_edges(vis, rlo, clo, node_of_cell, node_rc, indptr, indices, edge_id, out):
     """Write the ids of edges with both ends visible into ``out``; return how many.

@@ -54,9 +54,10 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     big = max(p[5] for p in plan)
     B = max(1, int(round(big * _BINS_PER_CELL)))
     # float32 bounds (half the memory traffic) unless the heights come near its range, on heights
-    # shifted to the middle of the relief.  Their rounding is a few units of 2**-24 of the largest
-    # number in them (shifted height, eye height, curvature drop as a slope), which the margin clears;
-    # the float64 margin, which scales with the altitude, is kept on top for the targets' slopes.
+    # shifted to the middle of the relief, and the targets' slopes compared with them in float32 on
+    # the same heights.  Their rounding is a few units of 2**-24 of the largest number in them
+    # (shifted height, eye height, curvature drop as a slope), which the margin clears; the float64
+    # margin, which scales with the altitude, is kept on top.
     f32 = scale < _F32_MAX_SCALE
     dtype = np.float32 if f32 else np.float64
     shift, margin = 0.0, _MARGIN * scale

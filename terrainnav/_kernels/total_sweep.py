@@ -159,14 +159,16 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
 @njit(cache=True, nogil=True)
 def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                major_first, strict, symmetric, L,
-               ze, eb, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc, stats):
+               ze, eb, ep, tk, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc, stats):
     """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``.
 
     ``hb`` is ``hp - shift`` in the bounds' type (float32 unless the
     heights are near its range): slopes do not change with a shift of every
     height, and the rounding is then that of the relief, not the altitude.
-    The bounds ``UB, LB, hist`` and ``eb`` are of that type too.
-    The targets' slopes and the exact tests are float64, from ``hp``.
+    The bounds ``UB, LB, hist``, ``eb`` and the targets' slopes compared
+    with them are of that type too (their rounding, a few units of its
+    precision at the relief's scale, is far inside the margin); the exact
+    tests are float64, from ``hp``.
     """
     Hp, Wp = hp.shape
     Wt = Wp - 2 * P
@@ -184,6 +186,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
             z = orow[j]
             ze[j] = z + oh
             eb[j] = z + oh + tol - shift
+            ep[j] = z + oh - shift
             valid[j] = z > -np.inf
             nv += valid[j]
             cnt[j] = 0
@@ -218,23 +221,26 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
             b_lo = (d_lo * B) // X
             b_hi = min(B - 1, (d_hi * B) // X)
             bin_slab(hb, rp, cp + k, n, k, b_lo, b_hi, B, geo, eb, ninf, UB, LB, hist, k // hs, k % hs == 0, zz, za, zb)
-            invX = 1.0 / X
+            invX = invk[X]
             lim = X - 1 if strict else X
             for dr in range(max(-lim, d_lo), min(lim, d_hi) + 1):
                 bi = min(B - 1, (dr * B) // X) + B
-                trow = hp[rp + dr, cp + X:cp + X + n]
+                trow = hb[rp + dr, cp + X:cp + X + n]
                 d2m = X * X * cmaj2 + dr * dr * cmin2 if major_first else dr * dr * cmin2 + X * X * cmaj2
                 kd = kc * d2m
+                tk[0] = th - kd
+                tkb = tk[0]
+                mb = tk[1]
                 ub = UB[bi]
                 lb = LB[bi]
                 nvis = 0
                 nopen = 0
                 for j in range(n):
                     z = trow[j]
-                    g = (z + th - kd - ze[j]) * invX
-                    ok = valid[j] & (z > -np.inf)
-                    vis = ok & (g >= ub[j] + margin)
-                    op = ok & (not vis) & (not (g + margin <= lb[j]))  # NaN (overflow): open
+                    g = (z + tkb - ep[j]) * invX
+                    ok = valid[j] & (z > ninf)
+                    vis = ok & (g >= ub[j] + mb)
+                    op = ok & (not vis) & (not (g + mb <= lb[j]))  # NaN (overflow): open
                     cnt[j] += vis
                     code[j] = vis + 2 * op
                     nvis += vis
@@ -262,7 +268,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
                 deep = 0
                 for m in range(na):
                     j = amb[m]
-                    g = (trow[j] + th - kd - ze[j]) * invX - margin
+                    g = (trow[j] + tkb - ep[j]) * invX - mb
                     s1 = h0[j] > g
                     s2 = s1 & (h1[j] > g)
                     i = max(i0 - s1 - s2, 0) if g == g else 0
@@ -273,7 +279,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
                         i = kst[m]
                         if i == i1 - 1 and i > 0:
                             j = amb[m]
-                            g = (trow[j] + th - kd - ze[j]) * invX - margin
+                            g = (trow[j] + tkb - ep[j]) * invX - mb
                             while i > 0 and hist[i, bi, j] > g:
                                 i -= 1
                             kst[m] = i
@@ -318,6 +324,9 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         code = np.empty(L, np.uint8)
         dt = hb.dtype
         eb = np.empty(L, dt)
+        ep = np.empty(L, dt)
+        tk = np.empty(2, dt)  # th - kd and the margin, in the bounds' type
+        tk[1] = margin
         UB = np.empty((2 * B, L), dt)
         LB = np.empty((2 * B, L), dt)
         hist = np.empty((xmax // hs + 1, 2 * B, L), dt)
@@ -333,4 +342,4 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         for r in range(r_lo + task, r_hi, n_task):
             _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                        major_first, strict, symmetric, L,
-                       ze, eb, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])
+                       ze, eb, ep, tk, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])

@@ -173,7 +173,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
     Hp, Wp = hp.shape
     Wt = Wp - 2 * P
     Ht = Hp - 2 * P
-    ia, fa, ib, fb, start, rows, xa, xb, ixa, ixb, invk, dhi, dlo, rdrop = geo
+    invk = geo[10]  # 1/k in the bounds' type (see total_bounds.frame_geometry)
     nb = 2 * B
     hf = hp.ravel()
     rp = r + P

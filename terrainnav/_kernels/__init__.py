@@ -21,7 +21,7 @@ def _prefer_wide_vectors():
     """Let LLVM use 512-bit vectors on CPUs with AVX-512, where numba's CPU model prefers 256.
 
     The float32 bound updates of the total viewshed's sweep run 16 lanes
-    wide instead of 8: the 1024² benchmark takes 5-7 % less time
+    wide instead of 8: the 1024² benchmark takes 4-6 % less time
     (docs/performance.md).  No result changes: no kernel uses fastmath, so
     every float operation is the same IEEE one at any width, and every sum
     the kernels vectorise is of integers.  It takes effect when it runs

@@ -159,7 +159,7 @@ def _refine(hf, base, dr, X, Wp, ze, th, tol, kc, d2m, amb, kst, na, co, cw, pos
 @njit(cache=True, nogil=True)
 def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                major_first, strict, symmetric, L,
-               ze, eb, ep, tk, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc, stats):
+               ze, eb, ep, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc, stats):
     """The cone of the observers of frame row ``r``, run by run of ``L``; visible pairs added into ``acc``.
 
     ``hb`` is ``hp - shift`` in the bounds' type (float32 unless the
@@ -174,6 +174,8 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
     Wt = Wp - 2 * P
     Ht = Hp - 2 * P
     invk = geo[10]  # 1/k in the bounds' type (see total_bounds.frame_geometry)
+    bt = hb.dtype.type  # the bounds' type: the targets' slopes and the margin are compared in it
+    mb = bt(margin)
     nb = 2 * B
     hf = hp.ravel()
     rp = r + P
@@ -228,9 +230,7 @@ def _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xma
                 trow = hb[rp + dr, cp + X:cp + X + n]
                 d2m = X * X * cmaj2 + dr * dr * cmin2 if major_first else dr * dr * cmin2 + X * X * cmaj2
                 kd = kc * d2m
-                tk[0] = th - kd
-                tkb = tk[0]
-                mb = tk[1]
+                tkb = bt(th - kd)
                 ub = UB[bi]
                 lb = LB[bi]
                 nvis = 0
@@ -325,8 +325,6 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         dt = hb.dtype
         eb = np.empty(L, dt)
         ep = np.empty(L, dt)
-        tk = np.empty(2, dt)  # th - kd and the margin, in the bounds' type
-        tk[1] = margin
         UB = np.empty((2 * B, L), dt)
         LB = np.empty((2 * B, L), dt)
         hist = np.empty((xmax // hs + 1, 2 * B, L), dt)
@@ -342,4 +340,4 @@ def sweep_counts(hp, hb, shift, floor, ninf, P, r_lo, r_hi, oh, th, tol, margin,
         for r in range(r_lo + task, r_hi, n_task):
             _sweep_row(hp, hb, shift, floor, ninf, P, r, oh, th, tol, margin, B, hs, xmax, geo, rs2maj, rs2min, range2, kc, cmaj2, cmin2,
                        major_first, strict, symmetric, L,
-                       ze, eb, ep, tk, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])
+                       ze, eb, ep, valid, cnt, code, UB, LB, hist, zz, za, zb, amb, kst, co, cw, pos, acc[task], stats[task])

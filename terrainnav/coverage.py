@@ -24,10 +24,10 @@ from .visibility.options import TOLERANCE, curvature_coefficient, tolerance, win
 #: Fixed number of work tasks of one counting pass (each owns one count row).
 TASKS = 16
 #: The horizon-bound sweep (``method="bounds"``) is chosen for ``los`` ranges of at least this many cells (major axis).
-SWEEP_MIN_RANGE = 48
+SWEEP_MIN_RANGE = 32
 #: Sweep: observers per run, direction bins per range cell, columns between two kept bounds.
 _RUN = 1024
-_BINS_PER_CELL = 0.5
+_BINS_PER_CELL = 1.0
 _HIST_STEP = 8
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12

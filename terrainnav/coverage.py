@@ -23,11 +23,15 @@ from .visibility.options import TOLERANCE, curvature_coefficient, tolerance, win
 
 #: Fixed number of work tasks of one counting pass (each owns one count row).
 TASKS = 16
-#: The horizon-bound sweep (``method="bounds"``) is chosen for ``los`` ranges of at least this many cells (major axis).
+#: The horizon-bound sweep (``method="bounds"``) is chosen for ``los`` ranges of at least this many cells (major axis),
+#: and, with no range (or one that reaches across the grid), for grids of at least this extent.
 SWEEP_MIN_RANGE = 32
-#: Sweep: observers per run, direction bins per range cell, columns between two kept bounds.
+SWEEP_MIN_EXTENT = 96
+#: Sweep: observers per run, direction bins per range cell (per cell of the grid's extent when the range does not
+#: limit the lines: many end at the grid's edge, so a bin holds fewer targets), columns between two kept bounds.
 _RUN = 1024
 _BINS_PER_CELL = 1.0
+_BINS_PER_CELL_UNLIMITED = 0.5
 _HIST_STEP = 8
 #: Sweep: proofs must clear their bound by this share of the largest height (rounding is far below).
 _MARGIN = 1e-12
@@ -106,7 +110,9 @@ def cell_counts(terrain, model, *, progress=False, memory_limit=None, method="au
     ``method`` (``los`` only; the answer is the same): ``"offsets"`` tests
     every pair offset by offset; ``"bounds"`` settles most pairs by horizon
     bounds and tests the rest; ``"auto"`` takes the bounds for
-    ranges of :data:`SWEEP_MIN_RANGE` cells or more.  ``stats``, a dict,
+    ranges of :data:`SWEEP_MIN_RANGE` cells or more, and with no range (or
+    one that reaches across the grid) on grids of :data:`SWEEP_MIN_EXTENT`
+    cells or more.  ``stats``, a dict,
     receives the sweep's pair counts (proven visible, tested exactly, of
     them visible, crossing tests).
     """
@@ -138,7 +144,13 @@ def _use_sweep(s, method):
         # heights near the float range: the bounds' sums could overflow; the offsets
         # compute exactly what viewshed computes
         return False
-    return math.isfinite(s.range2) and min(max(s.half), max(s.H, s.W) - 1) >= SWEEP_MIN_RANGE
+    reach = min(max(s.half), max(s.H, s.W) - 1)
+    return reach >= (SWEEP_MIN_RANGE if range_limits(s) else SWEEP_MIN_EXTENT)
+
+
+def range_limits(s):
+    """Whether the range ends some sight lines before the grid's edge (else it is as if unlimited)."""
+    return math.isfinite(s.range2) and (s.half[0] < s.H - 1 or s.half[1] < s.W - 1)
 
 
 def _bar(total, desc, progress):

@@ -16,7 +16,8 @@ import numpy as np
 
 from ._kernels.total_bounds import FLOOR32, FLOOR64
 from ._validation import check_memory
-from .coverage import _BINS_PER_CELL, _F32_MAX_SCALE, _HIST_STEP, _MARGIN, _MARGIN_F32, _RUN, TASKS, _bar
+from .coverage import (_BINS_PER_CELL, _BINS_PER_CELL_UNLIMITED, _F32_MAX_SCALE, _HIST_STEP, _MARGIN, _MARGIN_F32,
+                       _RUN, TASKS, _bar, range_limits)
 from .visibility.options import TOLERANCE
 
 #: Cones: frame, whether it leaves out the diagonals, and the major axis (0 rows, 1 columns).
@@ -52,7 +53,7 @@ def sweep_cell_counts(s, progress, memory_limit, stats=None):
     if not plan:
         return np.isfinite(s.h).ravel().astype(np.int64)
     big = max(p[5] for p in plan)
-    B = max(1, int(round(big * _BINS_PER_CELL)))
+    B = max(1, int(round(big * (_BINS_PER_CELL if range_limits(s) else _BINS_PER_CELL_UNLIMITED))))
     # float32 bounds (half the memory traffic) unless the heights come near its range, on heights
     # shifted to the middle of the relief, and the targets' slopes compared with them in float32 on
     # the same heights.  Their rounding is a few units of 2**-24 of the largest number in them

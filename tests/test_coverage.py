@@ -327,3 +327,17 @@ def test_separation_and_within():
         within_mask(t, m.graph, box)
     with pytest.raises(InvalidParameterError, match="no visibility model"):
         greedy_cover(Map(t, m.graph), 1)
+
+
+def test_auto_takes_the_bounds_where_they_pay():
+    # a limiting range of 32 cells or more, or no range on a grid of 96 cells or more: the
+    # bounds (they fill ``stats``); below that the offsets. Both give the same counts.
+    rng = np.random.default_rng(5)
+    for shape, max_range, bounds in (((4, 97), None, True), ((4, 96), None, False), ((4, 97), 500.0, True),
+                                     ((40, 40), 32.0, True), ((40, 40), 31.0, False)):
+        t = Terrain.from_array(rng.normal(0.0, 5.0, shape))
+        m = VisibilityModel("los", observer_height=2.0, max_range=max_range)
+        stats = {}
+        got = cell_counts(t, m, stats=stats)
+        assert bool(stats) == bounds, (shape, max_range)
+        assert np.array_equal(got, cell_counts(t, m, method="offsets"))
